@@ -68,3 +68,63 @@ fn parametric_implants_at_2000_n_are_symmetric_and_gait_like() {
     // peak.
     assert!(uc.1 > cr.1 && uc.0 < cr.0);
 }
+
+/// Largest second difference of the contact force (all three components, N) along an ML
+/// sweep of the femur at a deep-squat pose where the sharp-edged femur stalled the solver (76 deg
+/// flexion, 6.4 deg external rotation, 11.7 mm posterior: frame 160 of the synthetic K1L squat),
+/// at the height where the axial force is 2600 N; and that force.
+fn ml_sweep_roughness(implant: &Implant) -> (f64, f64) {
+    let m = model(implant, FreglyLaw::default());
+    let mut cache = m.new_cache();
+    let mut q = implant.nominal_coordinates();
+    q.fe = 76.2f64.to_radians();
+    q.aa = 0.88f64.to_radians();
+    q.ie = -6.41f64.to_radians();
+    q.ap = -11.66;
+    q.ml = 0.1;
+    let (mut lo, mut hi) = (q.si - 15.0, q.si + 1.0);
+    for _ in 0..60 {
+        q.si = 0.5 * (lo + hi);
+        let f = m
+            .evaluate(&q.to_pose(), &mut cache)
+            .unwrap()
+            .total
+            .axial_force();
+        if f > 2600.0 {
+            lo = q.si;
+        } else {
+            hi = q.si;
+        }
+    }
+    let forces: Vec<_> = (0..=500)
+        .map(|i| {
+            q.ml = -0.15 + 1e-3 * i as f64;
+            m.evaluate(&q.to_pose(), &mut cache).unwrap().force
+        })
+        .collect();
+    let second = forces
+        .windows(3)
+        .map(|w| (w[2] - 2.0 * w[1] + w[0]).amax())
+        .fold(0.0, f64::max);
+    (second, -forces[250].z)
+}
+
+#[test]
+fn contact_force_is_continuous_across_the_condyle_edges() {
+    // With sharp condyle edges inside the conforming dish's contact patch, an insert element
+    // whose ray passes over the edge jumps from full pressure to none (the EF residual is
+    // discontinuous, and Newton's method cycles between two poses: issue 5). The edge fillets
+    // of the presets keep the force continuous. One 0.9 mm insert element (0.4 mm^2) at
+    // 10 MPa carries 4 N: a jump of that size shows in the second difference of the force
+    // along ML steps of 1e-3 mm, while a continuous force (whose slope changes only where
+    // elements enter contact at zero pressure or rays cross facet edges) stays well below it.
+    let rounded = Implant::preset(Preset::UltraCongruent).unwrap();
+    let mut params = Preset::UltraCongruent.params();
+    params.femur.edge_radius_mm = 0.0;
+    let sharp = Implant::build(params).unwrap();
+    let (r, f) = ml_sweep_roughness(&rounded);
+    let (s, fs) = ml_sweep_roughness(&sharp);
+    println!("second difference: rounded {r:.4} N at {f:.0} N, sharp {s:.4} N at {fs:.0} N");
+    assert!(s > 4.0, "the sharp edge shows its jumps ({s} N)");
+    assert!(r < 1.0, "rounded edges: {r} N");
+}

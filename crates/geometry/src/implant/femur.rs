@@ -12,25 +12,40 @@
 //! ```
 //!
 //! with `c_d = (x_k, 0, 0)`. The curve is tangent-continuous at the transition `theta_t`
-//! (both arcs share the normal `d(theta_t)` there). A frontal circle of radius `R_f`, tangent to
-//! the J-curve, sweeps it across the condyle width `w`:
+//! (both arcs share the normal `d(theta_t)` there). A frontal profile, tangent to the J-curve,
+//! sweeps it across the condyle width `w`. The profile is parametrised by the angle `phi` of its
+//! outward normal from `d(theta)` toward `+x`: a central circle of radius `R_f` for
+//! `|phi| <= phi_c`, then, if the edge radius `r_e` is positive, a tangent edge fillet of radius
+//! `r_e` for `phi_c < |phi| <= 90 deg`, whose end (normal along `+-x`) is at `|x| = w / 2`:
 //!
 //! ```text
-//! S(theta, phi) = c(theta) + (R(theta) - R_f (1 - cos phi)) d(theta) + R_f sin phi x,
-//!                 |R_f sin phi| <= w / 2
+//! sin phi_c = (w / 2 - r_e) / (R_f - r_e)
+//! S(theta, phi) = c(theta) + (R(theta) - rise(phi)) d(theta) + lat(phi) x
+//!   |phi| <= phi_c:  rise = R_f (1 - cos phi),                    lat = R_f sin phi
+//!   |phi| >  phi_c:  rise = R_f - (R_f - r_e) cos phi_c - r_e cos phi,
+//!                    lat  = sign(phi) ((R_f - r_e) sin phi_c + r_e sin |phi|)
 //! ```
 //!
-//! (`c`, `R` the current arc's centre and radius), a toroidal patch whose outward normal is
-//! `cos phi d(theta) + sin phi x`. With `R_f = R_d` the distal part is a sphere, as in the
-//! CAMS-Knee Innex component (see [`super::Preset::UltraCongruent`]). The surface is regular as
-//! long as `R_p - R_f (1 - cos phi_max) > 0`, which [`FemurParams::validate`] checks.
+//! (`c`, `R` the current arc's centre and radius), whose outward normal is
+//! `cos phi d(theta) + sin phi x`; with `r_e = 0` the profile is the circle alone, ending at
+//! `phi_max = asin(w / (2 R_f))` with a sharp edge. With `R_f = R_d` the distal central part is a
+//! sphere, as in the CAMS-Knee Innex component (see [`super::Preset::UltraCongruent`]). The
+//! surface is regular as long as `R_p - rise(phi_max) > 0`, which [`FemurParams::validate`]
+//! checks.
+//!
+//! Why the fillet: in an elastic foundation an insert element is loaded only while its ray meets
+//! the femoral surface. Where a sharp condyle edge lies inside the contact patch (a conforming
+//! insert under load), an element crossing the edge jumps from full pressure to none, and the
+//! equilibrium residual jumps by several newtons: Newton's method then cycles. A rounded edge
+//! lifts the surface away before it ends, so depth, pressure and residual stay continuous, as on
+//! a real component (whose condyle edges are rounded).
 //!
 //! The flexion range covered is `theta_min..theta_max`: at flexion `fe` (other coordinates
 //! zero) the lowest femoral point is the one at `theta = fe`, since `Rx(fe) d(theta)` points
 //! straight down exactly when `theta = fe`.
 //!
-//! Meshing: a structured grid in `(phi, theta)` with an even number of cells across
-//! (`ceil(2 R_f phi_max / h)`) and nodes in theta at spacing at most `h / R` on each arc, with
+//! Meshing: a structured grid in `(phi, theta)` with an even number of cells across, evenly
+//! spaced in the profile's arc length (`ceil(L / h)` for a profile of length `L`) and nodes in theta at spacing at most `h / R` on each arc, with
 //! `theta = 0` and `theta_t` always nodes; so the distal lowest point `(x_k, 0, -R_d)` is a
 //! vertex. Checkerboard diagonals as in [`crate::primitives`].
 
@@ -54,8 +69,12 @@ pub struct FemurParams {
     pub transition_deg: f64,
     /// Frontal radius `R_f` of the condyles (mm).
     pub frontal_radius_mm: f64,
-    /// Medio-lateral width `w` of each condyle's contact surface (mm).
+    /// Medio-lateral width `w` of each condyle's surface, edge fillets included (mm).
     pub condyle_width_mm: f64,
+    /// Radius `r_e` of the fillet that rounds each condyle's medial and lateral edge (mm); 0
+    /// for a sharp edge (the surface then ends where the frontal circle reaches `w / 2`).
+    #[serde(default)]
+    pub edge_radius_mm: f64,
     /// Most anterior point of the surface, as a (negative) flexion angle `theta_min` (deg).
     pub flexion_min_deg: f64,
     /// Most posterior point of the surface, as a flexion angle `theta_max` (deg).
@@ -107,23 +126,77 @@ impl FemurParams {
                 "must exceed half the condyle width",
             ));
         }
+        let re = self.edge_radius_mm;
+        if !(re.is_finite() && (0.0..0.5 * self.condyle_width_mm).contains(&re)) {
+            return Err(GeometryError::param(
+                "femur.edge_radius_mm",
+                format!("{re} must be finite, >= 0 and below half the condyle width"),
+            ));
+        }
         let rho = self.posterior_radius_mm - self.frontal_drop();
         if rho <= 0.0 {
             return Err(GeometryError::param(
                 "femur.posterior_radius_mm",
-                format!("the swept surface folds over: R_p - R_f (1 - cos phi_max) = {rho} mm"),
+                format!("the swept surface folds over: R_p - rise at the condyle edge = {rho} mm"),
             ));
         }
         Ok(())
     }
 
-    fn phi_max(&self) -> f64 {
-        (0.5 * self.condyle_width_mm / self.frontal_radius_mm).asin()
+    /// `phi_c`: where the central frontal circle ends (rad); the surface's edge when there is no
+    /// fillet.
+    fn phi_c(&self) -> f64 {
+        let (rf, re) = (self.frontal_radius_mm, self.edge_radius_mm);
+        ((0.5 * self.condyle_width_mm - re) / (rf - re)).asin()
     }
 
-    /// `R_f (1 - cos phi_max)`: how far the frontal circle rises at the condyle edge (mm).
+    /// The normal angle of the surface's edge (rad): `phi_c` when sharp, 90 deg when rounded.
+    fn phi_max(&self) -> f64 {
+        if self.edge_radius_mm > 0.0 {
+            std::f64::consts::FRAC_PI_2
+        } else {
+            self.phi_c()
+        }
+    }
+
+    /// `(rise, lat)` of the frontal profile at normal angle `phi` (rad): how far the surface
+    /// rises along `-d(theta)` and how far it lies along `+x` from the profile's lowest point (mm).
+    fn profile(&self, phi: f64) -> (f64, f64) {
+        let (rf, re, pc) = (self.frontal_radius_mm, self.edge_radius_mm, self.phi_c());
+        let a = phi.abs();
+        if a <= pc {
+            (rf * (1.0 - phi.cos()), rf * phi.sin())
+        } else {
+            (
+                rf - (rf - re) * pc.cos() - re * a.cos(),
+                phi.signum() * ((rf - re) * pc.sin() + re * a.sin()),
+            )
+        }
+    }
+
+    /// Arc length of the frontal profile from its lowest point to normal angle `phi >= 0` (mm).
+    fn profile_length(&self, phi: f64) -> f64 {
+        let (rf, re, pc) = (self.frontal_radius_mm, self.edge_radius_mm, self.phi_c());
+        if phi <= pc {
+            rf * phi
+        } else {
+            rf * pc + re * (phi - pc)
+        }
+    }
+
+    /// The normal angle at arc length `s >= 0` from the profile's lowest point (rad).
+    fn profile_angle(&self, s: f64) -> f64 {
+        let (rf, re, pc) = (self.frontal_radius_mm, self.edge_radius_mm, self.phi_c());
+        if s <= rf * pc {
+            s / rf
+        } else {
+            pc + (s - rf * pc) / re
+        }
+    }
+
+    /// `rise` at the edge: how far the frontal profile rises at the condyle edge (mm).
     fn frontal_drop(&self) -> f64 {
-        self.frontal_radius_mm * (1.0 - self.phi_max().cos())
+        self.profile(self.phi_max()).0
     }
 
     /// Centre and radius of the sagittal arc at angle `theta` (rad), for `c_d = 0`.
@@ -138,15 +211,12 @@ impl FemurParams {
     }
 
     /// The surface point (femoral frame, condyle centre `x_k`) at `(theta, phi)` (rad).
+    /// `phi` is the frontal profile's normal angle, `|phi|` at most 90 deg with an edge fillet
+    /// and `asin(w / (2 R_f))` without.
     pub fn point(&self, x_k: f64, theta: f64, phi: f64) -> Point3<f64> {
         let (c, r) = self.arc(theta);
-        let rf = self.frontal_radius_mm;
-        Point3::from(
-            Vector3::new(x_k, 0.0, 0.0)
-                + c
-                + dir(theta) * (r - rf * (1.0 - phi.cos()))
-                + Vector3::x() * (rf * phi.sin()),
-        )
+        let (rise, lat) = self.profile(phi);
+        Point3::from(Vector3::new(x_k, 0.0, 0.0) + c + dir(theta) * (r - rise) + Vector3::x() * lat)
     }
 
     /// The outward unit normal at `(theta, phi)` (rad).
@@ -204,8 +274,8 @@ pub(crate) fn mesh(
     spacing: f64,
 ) -> Result<(TriMesh, Vec<Compartment>), GeometryError> {
     let max = crate::primitives::MAX_TRIANGLES;
-    let phi_max = p.phi_max();
-    let n_phi = (2.0 * p.frontal_radius_mm * phi_max / p.element_size_mm).ceil();
+    let half_length = p.profile_length(p.phi_max());
+    let n_phi = (2.0 * half_length / p.element_size_mm).ceil();
     if n_phi > max as f64 / 8.0 {
         return Err(GeometryError::param(
             "femur.element_size_mm",
@@ -225,8 +295,10 @@ pub(crate) fn mesh(
         let base = vertices.len() as u32;
         let x_k = 0.5 * spacing * comp.sign();
         for &theta in &thetas {
+            // Nodes evenly spaced in arc length across the profile (the lowest point is one).
             for i in 0..=n_phi {
-                let phi = -phi_max + 2.0 * phi_max * i as f64 / n_phi as f64;
+                let s = -half_length + 2.0 * half_length * i as f64 / n_phi as f64;
+                let phi = p.profile_angle(s.abs()).copysign(s);
                 vertices.push(p.point(x_k, theta, phi));
             }
         }
@@ -235,4 +307,55 @@ pub(crate) fn mesh(
         tags.extend(std::iter::repeat_n(comp, grid.len()));
     }
     Ok((TriMesh::new(vertices, triangles)?, tags))
+}
+
+#[cfg(test)]
+mod tests {
+
+    use crate::implant::Preset;
+
+    #[test]
+    fn edge_fillet_is_tangent_and_ends_at_half_the_width() {
+        // Closed forms of the module docs: the fillet meets the central circle with the same
+        // point and the same normal at phi_c, its points lie at r_e from its centre
+        // ((R_f - r_e) sin phi_c, rise R_f - (R_f - r_e) cos phi_c), and it ends at |x| = w / 2
+        // with a horizontal normal. 1e-12 mm: rounding of 40 mm lengths.
+        for preset in Preset::ALL {
+            let p = preset.params().femur;
+            let (rf, re, pc) = (p.frontal_radius_mm, p.edge_radius_mm, p.phi_c());
+            assert!(re > 0.0, "{preset:?} has a fillet");
+            let circle = (rf * (1.0 - pc.cos()), rf * pc.sin());
+            let fillet = p.profile(pc + 1e-15);
+            assert!((circle.0 - fillet.0).abs() < 1e-12 && (circle.1 - fillet.1).abs() < 1e-12);
+            let centre = ((rf - re) * pc.sin(), rf - (rf - re) * pc.cos());
+            for k in 1..=10 {
+                let phi = pc + (std::f64::consts::FRAC_PI_2 - pc) * k as f64 / 10.0;
+                let (rise, lat) = p.profile(phi);
+                let r = ((lat - centre.0).powi(2) + (rise - centre.1).powi(2)).sqrt();
+                assert!((r - re).abs() < 1e-12, "{preset:?} phi {phi}: {r}");
+                // Mirror symmetry of the profile.
+                let (rise_m, lat_m) = p.profile(-phi);
+                assert!((rise_m - rise).abs() < 1e-12 && (lat_m + lat).abs() < 1e-12);
+            }
+            let (_, edge) = p.profile(std::f64::consts::FRAC_PI_2);
+            assert!((edge - 0.5 * p.condyle_width_mm).abs() < 1e-12);
+            // Arc length and angle are inverse maps.
+            for s in [0.0, 1.0, 0.5 * rf * pc, rf * pc + 0.3 * re] {
+                let back = p.profile_length(p.profile_angle(s));
+                assert!((back - s).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn a_sharp_edge_is_still_available_and_a_bad_radius_is_an_error() {
+        let mut p = Preset::UltraCongruent.params().femur;
+        p.edge_radius_mm = 0.0;
+        p.validate().unwrap();
+        assert!((p.phi_max() - (11.0f64 / 37.0).asin()).abs() < 1e-15);
+        for bad in [-1.0, 11.0, f64::NAN] {
+            p.edge_radius_mm = bad;
+            assert!(p.validate().is_err(), "{bad}");
+        }
+    }
 }

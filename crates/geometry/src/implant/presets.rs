@@ -20,7 +20,10 @@ pub enum Preset {
     /// x = -32.9..32.9 mm and y = -25..20 mm. Only the two dishes are modelled (24 mm wide,
     /// 22 mm anterior and 18 mm posterior of the lowest point; condyles 22 mm wide, as far as the
     /// real femur reaches beyond the condyle centres), not the intercondylar region or the
-    /// anterior lip: a look-alike for testing, not the manufacturer's geometry.
+    /// anterior lip: a look-alike for testing, not the manufacturer's geometry. Our choice: a
+    /// 2 mm fillet on each condyle edge (the 22 mm include it; the spherical part is 19 mm wide),
+    /// so that the edge never lies in the contact patch of the conforming dish (see
+    /// [`super::FemurParams::edge_radius_mm`]).
     UltraCongruent,
     /// A cruciate-retaining design like the DePuy PFC Sigma CR of the Grand Challenge data
     /// (paper B, Fregly et al. 2008: posterior-lipped insert).
@@ -30,7 +33,8 @@ pub enum Preset {
     /// distal radius 40 mm (so the insert sagittal radius is 40 / 0.6 = 66.7 mm), posterior
     /// radius 20 mm from 15 deg, femoral frontal radius 25 mm on an insert frontal radius of
     /// 250 mm (frontal conformity 0.1, "nearly flat"), 8 mm minimum polyethylene (the
-    /// thinnest PFC Sigma insert) and a 2 mm posterior lip over the last 6 mm.
+    /// thinnest PFC Sigma insert), a 2 mm posterior lip over the last 6 mm and a 2 mm fillet on
+    /// each condyle edge.
     CruciateRetaining,
 }
 
@@ -58,6 +62,7 @@ impl Preset {
                     transition_deg: 25.0,
                     frontal_radius_mm: 37.0,
                     condyle_width_mm: 22.0,
+                    edge_radius_mm: 2.0,
                     flexion_min_deg: -40.0,
                     flexion_max_deg: 120.0,
                     element_size_mm: 0.5,
@@ -82,6 +87,7 @@ impl Preset {
                     transition_deg: 15.0,
                     frontal_radius_mm: 25.0,
                     condyle_width_mm: 20.0,
+                    edge_radius_mm: 2.0,
                     flexion_min_deg: -20.0,
                     flexion_max_deg: 130.0,
                     element_size_mm: 0.5,

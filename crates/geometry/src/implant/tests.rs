@@ -40,9 +40,10 @@ fn ultra_congruent_surfaces_are_the_measured_spheres() {
     for (k, v) in imp.femur().vertices().iter().enumerate() {
         let c = Point3::new(23.75 * v.x.signum(), 0.0, 0.0);
         // Distal region: the point lies within 25 deg of straight down from the arc centre.
+        // Only the spherical part: inside the 2 mm edge fillets, |x - x_k| <= 35 sin phi_c = 9.
         let d = v - c;
         let theta = (-d.y).atan2(-d.z);
-        if theta <= 25f64.to_radians() {
+        if theta <= 25f64.to_radians() && d.x.abs() <= 9.0 - 1e-9 {
             assert!((d.norm() - 37.0).abs() < 1e-11, "vertex {k}: {}", d.norm());
         }
     }
@@ -76,8 +77,11 @@ fn femoral_normals_point_outward_and_insert_normals_up() {
                 "{} femur triangle {t}",
                 p.name()
             );
-            // At the distal lowest region the normal points down toward the insert.
-            if c.y.abs() < 5.0 && c.z < -fp.distal_radius_mm + 2.0 {
+            // At the distal lowest region the normal points down toward the insert (the central
+            // frontal circle, within 2 mm of the condyle centre plane; the edge fillets turn
+            // up to horizontal).
+            let dx = c.x - 0.5 * s * c.x.signum();
+            if c.y.abs() < 5.0 && c.z < -fp.distal_radius_mm + 2.0 && dx.abs() < 2.0 {
                 assert!(n.z < -0.9);
             }
         }
