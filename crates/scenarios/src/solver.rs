@@ -61,6 +61,12 @@
 //!   rocking on one condyle), the step is not tried; `lambda` grows until it is. Accepting
 //!   such steps on the residual alone lets Newton cycle between two poses (seen on the
 //!   ultra-congruent implant at 30 deg flexion, 2 deg IE).
+//! * **Watchdog on the energy merit**: two merits joined by "or" are not a merit; a step
+//!   accepted on energy can undo one accepted on the residual, and Newton can then cycle between
+//!   two poses forever (seen on meshed conforming contact, where the energy merit's linearised
+//!   applied work is not exact). So at most `ENERGY_ONLY_STEPS` (3) steps in a row may be
+//!   accepted on the energy alone without a new best residual; then only the residual merit
+//!   accepts, until the residual norm reaches a new best (by the Armijo fraction).
 //! * **Start** from the caller's coordinates (the previous frame's solution), with the
 //!   displacement-controlled DOFs set to their targets.
 //! * **Status**: [`FrameStatus::Converged`] when every unknown's residual is within its
@@ -315,6 +321,9 @@ struct Evaluation {
 const ARMIJO: f64 = 1e-4;
 const MAX_HALVINGS: usize = 10;
 const LAMBDA_START: f64 = 1e-6;
+/// Steps accepted on the energy merit alone (the residual did not fall) allowed in a row
+/// without a new best residual; then only the residual merit accepts steps (a watchdog).
+const ENERGY_ONLY_STEPS: usize = 3;
 const LAMBDA_MIN: f64 = 1e-12;
 const LAMBDA_MAX: f64 = 1e10;
 
@@ -410,6 +419,8 @@ pub fn solve_frame<M: JointForceModel + ?Sized>(
             .all(|(d, t)| e.residual[d.index()].abs() <= *t)
     };
     let mut lambda = LAMBDA_START;
+    let mut best_phi = scaled_norm2(&current);
+    let mut energy_only_left = ENERGY_ONLY_STEPS;
     let mut iterations = 0;
     let mut done = converged(&current);
     while !done && iterations < options.max_iterations {
@@ -485,15 +496,22 @@ pub fn solve_frame<M: JointForceModel + ?Sized>(
                 _ => false,
             };
             let residual_ok = scaled_norm2(&trial) <= (1.0 - ARMIJO * alpha) * phi0;
-            if energy_ok || residual_ok {
-                accepted = Some((alpha, trial));
+            if residual_ok || (energy_ok && energy_only_left > 0) {
+                accepted = Some((alpha, trial, residual_ok));
                 break;
             }
             alpha *= 0.5;
         }
         match accepted {
-            Some((alpha, trial)) => {
+            Some((alpha, trial, residual_ok)) => {
                 current = trial;
+                let phi = scaled_norm2(&current);
+                if phi <= (1.0 - ARMIJO) * best_phi {
+                    best_phi = phi;
+                    energy_only_left = ENERGY_ONLY_STEPS;
+                } else if !residual_ok {
+                    energy_only_left -= 1;
+                }
                 if alpha == 1.0 {
                     lambda = (lambda / 4.0).max(LAMBDA_MIN);
                 }

@@ -333,3 +333,64 @@ fn ligament_restraint_balances_a_load() {
         "the ligament pulls the femur posteriorly"
     );
 }
+
+/// A linear SI spring `Q_si = -k (si - s0)` that reports half its true stiffness and an
+/// "energy" that falls at every evaluation, whatever the pose: the two ways a merit can mislead
+/// (a derivative that is too soft, as across a kink of a meshed contact, and an energy merit that
+/// does not see the residual, as with the linearised work of a non-conservative load).
+struct MisleadingSpring {
+    k: f64,
+    s0: f64,
+    evaluations: f64,
+}
+
+impl JointForceModel for MisleadingSpring {
+    fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError> {
+        self.evaluations += 1.0;
+        let mut f = Vector6::zeros();
+        let mut d = Matrix6::zeros();
+        f[Dof::Si.index()] = -self.k * (q.si - self.s0);
+        d[(Dof::Si.index(), Dof::Si.index())] = -0.5 * self.k;
+        Ok(ModelResponse {
+            generalized_force: f,
+            derivative: d,
+            energy: Some(-1e3 * self.evaluations),
+            contact: ContactState::NotApplicable,
+        })
+    }
+}
+
+#[test]
+fn energy_merit_cannot_keep_a_newton_two_cycle_going() {
+    // With half the true stiffness, every Newton step overshoots by exactly 2x: si alternates
+    // between s0 - 0.1 and s0 + 0.1 with residuals -+100 N. Accepting steps on the energy merit
+    // alone (here always "decreasing") would keep that 2-cycle forever, as seen on meshed
+    // conforming contact (issue 5). After ENERGY_ONLY_STEPS such steps without a new best
+    // residual, only the residual merit accepts: the full step is rejected and its half lands
+    // on the equilibrium s0 (closed form).
+    let mut spring = MisleadingSpring {
+        k: 1000.0,
+        s0: 1.0,
+        evaluations: 0.0,
+    };
+    let mut scenario = Scenario::new([Control::Displacement(0.0); 6]);
+    scenario.set(Dof::Si, Control::Free);
+    let start = JointCoordinates {
+        si: 0.9,
+        ..JointCoordinates::default()
+    };
+    let opts = SolverOptions::default();
+    let sol = solve_frame(&mut spring, &scenario, &start, &opts).unwrap();
+    assert!(
+        sol.is_converged(),
+        "{:?} after {}",
+        sol.status,
+        sol.iterations
+    );
+    assert!((sol.coordinates.si - 1.0).abs() < opts.force_tolerance / 1000.0);
+    assert!(
+        sol.iterations <= ENERGY_ONLY_STEPS + 3,
+        "{} iterations",
+        sol.iterations
+    );
+}
