@@ -20,11 +20,22 @@
 //! # Method
 //!
 //! For each frame the [`ScenarioBuilder`] (a [`Preset`], a [`ScenarioSpec`] or a closure)
-//! builds the frame's [`Scenario`] and [`solve_frame`] solves it, started from the last
-//! converged frame's solution. The first frame starts from [`DriverOptions::start`] if given,
-//! else from the first frame's measured kinematics (displacement-controlled DOFs are set to
-//! their targets by the solver in any case). A frame that fails does not become the start of the
-//! next one: the next frame starts again from the last converged solution.
+//! builds the frame's [`Scenario`] and [`solve_frame`] solves it. Starts, tried in turn until one
+//! converges:
+//!
+//! 1. when the two previous frames converged, the linear extrapolation of their solutions in
+//!    time (second-order accurate on a smooth trial), else the last converged solution; the
+//!    first frame starts from [`DriverOptions::start`] if given, else from its measured
+//!    kinematics (displacement-controlled DOFs are set to their targets by the solver in any
+//!    case);
+//! 2. after an extrapolated start, the last converged solution itself;
+//! 3. the last start *seated*: SI alone solved under its load with every other unknown held,
+//!    then the full frame from there. This rescues starts that interpenetrate deeply (measured
+//!    kinematics that the model does not share), where the coupled Newton iteration spends its
+//!    bounded steps on stiff modes.
+//!
+//! The frame's `iterations` count every attempt. A frame that fails does not become the start
+//! of the next one: the next frame starts again from the last converged solution.
 //!
 //! # Output
 //!
@@ -467,6 +478,106 @@ fn row(sol: &FrameSolution, contact: &ContactResult, ligament_forces: &[f64]) ->
     r
 }
 
+/// The starts to try for frame `k`, best first: the linear extrapolation of the last two
+/// converged frames when they are frames `k - 2` and `k - 1` (an error of second order in the
+/// time step on a smooth trial, where the last solution alone is first order), then the last
+/// converged solution; `first` (the driver's start) before any frame has converged.
+fn starts(
+    history: &[(usize, JointCoordinates)],
+    k: usize,
+    time_s: &[f64],
+    first: JointCoordinates,
+) -> Vec<JointCoordinates> {
+    match history {
+        [] => vec![first],
+        [(_, q)] => vec![*q],
+        [(i, a), (j, b), ..] => {
+            let (dt0, dt1) = (time_s[*j] - time_s[*i], time_s[k] - time_s[*j]);
+            if *j + 1 == k && *i + 1 == *j && dt0 > 0.0 {
+                let (qa, qb) = (a.to_array(), b.to_array());
+                let s = dt1 / dt0;
+                let predicted = std::array::from_fn(|d| qb[d] + s * (qb[d] - qa[d]));
+                vec![JointCoordinates::from_array(predicted), *b]
+            } else {
+                vec![*b]
+            }
+        }
+    }
+}
+
+/// The start moved to where the scenario's SI load alone is balanced, every other unknown held
+/// at its start value: a one-dimensional, well-conditioned problem. When the start interpenetrates
+/// deeply (measured kinematics that the model does not share), the full Newton iteration spends
+/// its bounded steps on the stiff coupled modes and may not reach equilibrium; seated first, it
+/// starts near the contact it needs. `None` when SI is not an unknown or the seating fails.
+fn seated<M: crate::solver::JointForceModel + ?Sized>(
+    model: &mut M,
+    scenario: &Scenario,
+    start: &JointCoordinates,
+    options: &SolverOptions,
+) -> Option<(JointCoordinates, usize)> {
+    if !scenario.control(Dof::Si).is_unknown() {
+        return None;
+    }
+    let mut si_only = *scenario;
+    for dof in scenario.unknowns() {
+        if dof != Dof::Si {
+            si_only.set(dof, crate::control::Control::Displacement(start.get(dof)));
+        }
+    }
+    // From the start itself, then lifted clear of the insert: an element deeper than the contact
+    // search window sees no surface, so from very deep starts the energy is no guide; from above,
+    // the femur descends at the step bound until the contact carries the load.
+    let mut lifted = *start;
+    lifted.si += SEAT_LIFT_MM;
+    let mut spent = 0;
+    for from in [*start, lifted] {
+        let sol = solve_frame(model, &si_only, &from, options).ok()?;
+        spent += sol.iterations;
+        if sol.is_converged() {
+            return Some((sol.coordinates, spent));
+        }
+    }
+    None
+}
+
+/// How far above a failed start a seating attempt begins (mm): the default contact search
+/// window of arthro-contact (`ContactOptions::window`).
+const SEAT_LIFT_MM: f64 = 3.0;
+
+/// Solves a frame from `first`, then from each of `others` in turn until one converges, and
+/// finally from the last start seated in SI ([`seated`]); the iterations of every attempt are
+/// counted. Returns the last attempt's solution if none converges.
+fn solve_with_restarts<M: crate::solver::JointForceModel + ?Sized>(
+    model: &mut M,
+    scenario: &Scenario,
+    (first, others): (JointCoordinates, &[JointCoordinates]),
+    options: &SolverOptions,
+) -> Result<FrameSolution, ScenarioError> {
+    let mut sol = solve_frame(model, scenario, &first, options)?;
+    let mut spent = sol.iterations;
+    let mut base = first;
+    for start in others {
+        if sol.is_converged() {
+            break;
+        }
+        sol = solve_frame(model, scenario, start, options)?;
+        spent += sol.iterations;
+        base = *start;
+    }
+    if !sol.is_converged()
+        && let Some((seat, its)) = seated(model, scenario, &base, options)
+    {
+        let retry = solve_frame(model, scenario, &seat, options)?;
+        spent += its + retry.iterations;
+        if retry.is_converged() {
+            sol = retry;
+        }
+    }
+    sol.iterations = spent;
+    Ok(sol)
+}
+
 fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
     name: String,
     model: &JointModel<L>,
@@ -480,15 +591,19 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(targets.len());
     let mut frames = Vec::with_capacity(targets.len());
     let mut forces = model.force_model();
-    let mut start = options.start.unwrap_or(targets[0].coordinates);
+    let first_start = options.start.unwrap_or(targets[0].coordinates);
+    // The last two converged frames (index, solution): the start of the next frame.
+    let mut history: Vec<(usize, JointCoordinates)> = Vec::with_capacity(2);
     let opts = &options.solver;
     for (k, t) in targets.iter().enumerate() {
         let time_s = trial.time_s()[k];
         let scenario = scenario.build(k, t)?;
-        let solved = solve_frame(&mut forces, &scenario, &start, opts).and_then(|sol| {
-            let contact = forces.0.contact_at(&sol.coordinates)?;
-            Ok((sol, contact))
-        });
+        let tries = starts(&history, k, trial.time_s(), first_start);
+        let solved = solve_with_restarts(&mut forces, &scenario, (tries[0], &tries[1..]), opts)
+            .and_then(|sol| {
+                let contact = forces.0.contact_at(&sol.coordinates)?;
+                Ok((sol, contact))
+            });
         match solved {
             Ok((sol, contact)) => {
                 let (worst_dof, worst_residual) = sol.worst_residual(opts);
@@ -507,7 +622,10 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
                 values.extend([f64::from(outcome.code()), sol.iterations as f64, ratio]);
                 rows.push(values);
                 if outcome.is_converged() {
-                    start = sol.coordinates;
+                    if history.len() == 2 {
+                        history.remove(0);
+                    }
+                    history.push((k, sol.coordinates));
                 }
                 frames.push(FrameReport {
                     frame: k,

@@ -345,3 +345,51 @@ fn batches_give_the_same_bits_on_one_and_two_threads() {
     let alone = simulate_trial(&m, &kin, &Preset::Dc, &opts).unwrap();
     assert_eq!(bits(&alone.output), bits(&two[1].output));
 }
+
+#[test]
+fn starts_extrapolate_two_consecutive_converged_frames_in_time() {
+    // Closed form: frames 3 and 4 at t = 0.03, 0.04 s with si 30 and 31 mm; frame 5 at
+    // t = 0.06 s (a step twice as long) starts at 31 + 2 (31 - 30) = 33 mm, then falls back on
+    // frame 4's solution. A gap in the history (frame 4 failed) gives only the last solution.
+    let time = [0.0, 0.01, 0.02, 0.03, 0.04, 0.06];
+    let at = |si: f64| JointCoordinates {
+        si,
+        fe: 0.1 * si,
+        ..JointCoordinates::default()
+    };
+    let history = [(3, at(30.0)), (4, at(31.0))];
+    let tries = starts(&history, 5, &time, at(0.0));
+    assert_eq!(tries.len(), 2);
+    assert!((tries[0].si - 33.0).abs() < 1e-12 && (tries[0].fe - 3.3).abs() < 1e-12);
+    assert_eq!(tries[1], at(31.0));
+    let gap = [(2, at(29.0)), (3, at(30.0))];
+    assert_eq!(starts(&gap, 5, &time, at(0.0)), vec![at(30.0)]);
+    assert_eq!(starts(&[], 0, &time, at(7.0)), vec![at(7.0)]);
+}
+
+#[test]
+fn a_deeply_interpenetrating_first_start_is_seated_and_converges() {
+    // Measured kinematics that the model does not share: the first frame starts 2.5 mm into the
+    // dish, 6 deg off in AA and IE and 2 mm off in AP and ML (beyond the measurement errors of
+    // papers.md A). From there the coupled Newton iteration alone gives up (checked with the
+    // seating disabled); seated in SI from above, load control finds every frame's equilibrium.
+    let mut trial = loads_trial();
+    let si0 = implant().contact_height_mm() - 2.5;
+    for (c, v) in [
+        (C::Si, si0),
+        (C::Aa, 6.0),
+        (C::Ie, -6.0),
+        (C::Ap, 2.0),
+        (C::Ml, -2.0),
+    ] {
+        trial.values_mut(c.name()).unwrap()[0] = v;
+    }
+    let sim = simulate_trial(&model(), &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    assert!(sim.all_converged(), "{:?}", sim.failures());
+    let axial = sim.output.values(channels::FORCE_AXIAL).unwrap();
+    let applied = loads_trial();
+    let applied = applied.canonical(C::ForceSi).unwrap();
+    for (f, a) in axial.iter().zip(applied) {
+        assert!((f + a).abs() < 1e-2, "{f} vs {a}");
+    }
+}
