@@ -8,7 +8,7 @@
 //! | module | paper | status |
 //! |---|---|---|
 //! | [`lc_dc_ldcs`] | LDCS 2023 (papers.md A): LC, DC and LDCS on 29 trials | runs |
-//! | - | Fregly et al. 2008 (papers.md B) | not available yet (issue 7) |
+//! | [`fregly_sensitivity`] | Fregly et al. 2008 (papers.md B): Tables 1-4, 33 simulations | runs |
 //! | - | Guo et al. 2024 (papers.md C) | not available yet (issue 8) |
 //!
 //! Implants come from [`implant`]: the parametric ultra-congruent preset, or a directory with
@@ -26,6 +26,7 @@
 #![deny(missing_docs)]
 
 mod error;
+pub mod fregly_sensitivity;
 pub mod implant;
 pub mod lc_dc_ldcs;
 

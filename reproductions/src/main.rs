@@ -6,6 +6,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use clap::{Args, Parser, Subcommand};
+use reproductions::fregly_sensitivity::{FreglyImplant, Job as FreglyJob};
 use reproductions::implant::ImplantSource;
 use reproductions::lc_dc_ldcs::{FilterReading, Job};
 
@@ -22,7 +23,7 @@ enum Study {
     /// The LDCS paper (2023): load control, displacement control and LDCS on 29 trials.
     LcDcLdcs(LcDcLdcsArgs),
     /// Fregly et al. 2008: sensitivity of contact to kinematic errors (Tables 1-4).
-    FreglySensitivity,
+    FreglySensitivity(FreglyArgs),
     /// Guo et al. 2024: the posterior tibial slope sweep, joint-level.
     TibialSlope,
 }
@@ -56,6 +57,74 @@ struct LcDcLdcsArgs {
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+struct FreglyArgs {
+    /// Output directory.
+    #[arg(long, default_value = "target/reproductions/fregly-sensitivity")]
+    out: PathBuf,
+    /// `cruciate-retaining` (the parametric preset) or a directory with femur.stl, insert.stl
+    /// and implant.toml.
+    #[arg(long, default_value = "cruciate-retaining", value_parser = parse_fregly_implant)]
+    implant: FreglyImplant,
+    /// Trials: DIR/measured/*.csv with DIR/true/*.csv (synthetic: the true trial is used), or
+    /// DIR/*.csv; default: the datasets-synthetic K5R level-walking trial.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// The trial (file stem); default K5R_level_walking, else the first level-walking trial.
+    #[arg(long)]
+    trial: Option<String>,
+    /// Reduced run (coarse mesh, same 33 simulations), for the CI test.
+    #[arg(long)]
+    quick: bool,
+    /// No progress bar.
+    #[arg(long)]
+    no_progress: bool,
+}
+
+fn parse_fregly_implant(s: &str) -> Result<FreglyImplant, String> {
+    s.parse().map_err(|e: reproductions::Error| e.to_string())
+}
+
+fn fregly(args: FreglyArgs) -> ExitCode {
+    let job = FreglyJob {
+        out: args.out,
+        implant: args.implant,
+        data: args.data,
+        trial: args.trial,
+        quick: args.quick,
+        progress: !args.no_progress,
+    };
+    let outcome = match job.run() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("reproductions fregly-sensitivity: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    for b in &outcome.timing {
+        println!(
+            "  {:>13}: {} simulations, {} frames, {} iterations, {:.1} s wall",
+            b.what, b.simulations, b.frames, b.iterations, b.wall_seconds
+        );
+    }
+    println!(
+        "{} simulations in {:.1} s wall time; wrote {} files to {}",
+        outcome.simulations,
+        outcome.wall_seconds,
+        outcome.files.len(),
+        job.out.display()
+    );
+    if outcome.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!("{} simulation(s) failed:", outcome.failures.len());
+        for f in &outcome.failures {
+            eprintln!("  {f}");
+        }
+        ExitCode::FAILURE
+    }
 }
 
 fn parse_implant(s: &str) -> Result<ImplantSource, String> {
@@ -121,11 +190,9 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.study {
         Study::LcDcLdcs(args) => lc_dc_ldcs(args),
-        Study::FreglySensitivity | Study::TibialSlope => {
-            let (name, issue) = match cli.study {
-                Study::FreglySensitivity => ("fregly-sensitivity", 7),
-                _ => ("tibial-slope", 8),
-            };
+        Study::FreglySensitivity(args) => fregly(args),
+        Study::TibialSlope => {
+            let (name, issue) = ("tibial-slope", 8);
             // Honest status until the study's pipeline exists: say so and fail, never print
             // numbers.
             eprintln!(
