@@ -22,8 +22,6 @@ fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
 /// One panel: a title and the runs whose range is shaded.
 struct Panel<'a> {
     title: String,
-    /// What the shaded range spans, for the legend.
-    range: &'static str,
     runs: Vec<&'a Run>,
 }
 
@@ -89,7 +87,7 @@ fn figure(
             .map(|b| b.1)
             .filter(|v| v.is_finite())
             .fold(1.0f64, f64::max)
-            * 1.05;
+            * 1.3;
         let mut chart = ChartBuilder::on(area)
             .caption(&panel.title, ("sans-serif", 16))
             .margin(10)
@@ -120,7 +118,7 @@ fn figure(
                     colour.mix(0.25).filled(),
                 )))
                 .map_err(|x| e(s(&x)))?
-                .label(format!("{} {}", SIDE_NAMES[side], panel.range))
+                .label(format!("{} range", SIDE_NAMES[side]))
                 .legend(move |(x, y)| {
                     Rectangle::new([(x, y - 5), (x + 15, y + 5)], colour.mix(0.25).filled())
                 });
@@ -148,7 +146,7 @@ fn figure(
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK)
-                .position(SeriesLabelPosition::MiddleRight)
+                .position(SeriesLabelPosition::UpperRight)
                 .draw()
                 .map_err(|x| e(s(&x)))?;
         }
@@ -175,7 +173,6 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         dofs.iter()
             .map(|(label, _)| Panel {
                 title: format!("{label} offset +-{mag} {}", unit(label)),
-                range: "range over nominal and offsets",
                 runs: of(analysis, label),
             })
             .collect::<Vec<_>>()
@@ -185,7 +182,7 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         nominal,
         &offset_panels(1, &TABLE12_DOFS, 0.1),
         (2, 3),
-        "Figure 2: all DOFs prescribed, offsets +-0.1 mm or deg (analysis 1)",
+        "Figure 2: all DOFs prescribed, offsets +-0.1 mm or deg (analysis 1); shaded: range over nominal and offsets",
         out,
         "figure2.svg",
     )?);
@@ -193,7 +190,7 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         nominal,
         &offset_panels(2, &TABLE12_DOFS, 0.5),
         (2, 3),
-        "Figure 3: all DOFs prescribed, offsets +-0.5 mm or deg (analysis 2)",
+        "Figure 3: all DOFs prescribed, offsets +-0.5 mm or deg (analysis 2); shaded: range over nominal and offsets",
         out,
         "figure3.svg",
     )?);
@@ -201,7 +198,7 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         nominal,
         &offset_panels(3, &TABLE3_DOFS, 0.5),
         (1, 3),
-        "Figure 4: SI, VV, ML load-controlled, offsets +-0.5 on AP, IE, FE (analysis 3)",
+        "Figure 4: SI, VV, ML load-controlled, offsets +-0.5 on AP, IE, FE (analysis 3); shaded: range over nominal and offsets",
         out,
         "figure4.svg",
     )?);
@@ -209,7 +206,6 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         .iter()
         .map(|(label, _)| Panel {
             title: format!("constant {label} medial-lateral split"),
-            range: "range from nominal to split",
             runs: of(4, label),
         })
         .collect();
@@ -217,7 +213,7 @@ pub(crate) fn draw(nominal: &Run, runs: &[Run], out: &Path) -> Result<Vec<PathBu
         nominal,
         &split_panels,
         (1, 2),
-        "Figure 5: load control with a constant medial-lateral split (analysis 4)",
+        "Figure 5: load control with a constant medial-lateral split (analysis 4); shaded: range from nominal to split",
         out,
         "figure5.svg",
     )?);

@@ -368,6 +368,24 @@ pub(crate) fn render(
     for (i, title) in titles.iter().enumerate() {
         table_md(&mut out, i + 1, title, &t.tables[i]);
     }
+    let col_max = |q: usize| {
+        t.tables[2]
+            .iter()
+            .filter_map(|r| r.values.map(|v| v[q]))
+            .fold(f64::NEG_INFINITY, f64::max)
+    };
+    let _ = writeln!(
+        out,
+        "**Resolution of the pressure and area columns.** Peak pressure is the largest element \
+         pressure and area a sum of whole elements, so both move when the contact patch shifts \
+         over the insert's element grid, whatever the load. Under load control (Table 3) the \
+         force changes by at most {:.1} %, yet peak pressure moves by up to {:.1} % and area by \
+         up to {:.1} %: changes of that size in those two columns are at the resolution of this \
+         mesh, not a sensitivity.\n",
+        col_max(0),
+        col_max(1),
+        col_max(2)
+    );
 
     out.push_str("## Lift-off (frames per side, - offset / + offset)\n\n");
     out.push_str("| analysis | case | medial | lateral |\n|---|---|---|---|\n");
