@@ -65,7 +65,8 @@ struct FreglyArgs {
     #[arg(long, default_value = "target/reproductions/fregly-sensitivity")]
     out: PathBuf,
     /// `cruciate-retaining` (the parametric preset) or a directory with femur.stl, insert.stl
-    /// and implant.toml.
+    /// and implant.toml (its frames placed so that the trial's kinematics fit it: the first
+    /// frame starts from the trial's SI; see reproductions/implants/cams-innex.toml).
     #[arg(long, default_value = "cruciate-retaining", value_parser = parse_fregly_implant)]
     implant: FreglyImplant,
     /// Trials: DIR/measured/*.csv with DIR/true/*.csv (synthetic: the true trial is used), or

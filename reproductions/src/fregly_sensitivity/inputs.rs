@@ -24,7 +24,10 @@ pub enum FreglyImplant {
     /// PFC Sigma CR look-alike: the design of Fregly et al. 2008.
     CruciateRetaining,
     /// A directory with `femur.stl`, `insert.stl` and `implant.toml` (see
-    /// [`crate::implant`]).
+    /// [`crate::implant`]), placed in the frame of the trial's kinematics: the nominal run
+    /// starts from the trial's first SI (for the synthetic trials, the ultra-congruent
+    /// preset's frame, as `reproductions/implants/cams-innex.toml` places the CAMS-Knee
+    /// surfaces).
     Dir(PathBuf),
 }
 

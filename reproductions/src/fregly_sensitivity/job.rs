@@ -11,7 +11,7 @@ use arthro::scenarios::driver::channels;
 use super::inputs::{load_implant, measured_loads, nominal_input};
 use super::report::{NominalSummary, render};
 use super::sims::{
-    Control3, NOMINAL, Plan, Run, coordinates_of, measurement_trial, run_batch, study_cases,
+    CaseControl, NOMINAL, Plan, Run, coordinates_of, measurement_trial, run_batch, study_cases,
 };
 use super::{BatchTiming, FreglyImplant, Outcome, axial_at_cop, figures, tables};
 use crate::Error;
@@ -159,9 +159,9 @@ impl Job {
             .into_iter()
             .map(|case| {
                 let loads = match case.control {
-                    Control3::Prescribed => Vec::new(),
-                    Control3::Loaded => loads.clone(),
-                    Control3::Split(medial) => measured
+                    CaseControl::Prescribed => Vec::new(),
+                    CaseControl::Loaded => loads.clone(),
+                    CaseControl::Split(medial) => measured
                         .axial_n
                         .iter()
                         .zip(&measured.cop_mm)
@@ -185,7 +185,7 @@ impl Job {
             .collect::<Result<_, Error>>()?;
         let (prescribed, loaded): (Vec<Plan<'_>>, Vec<Plan<'_>>) = plans
             .into_iter()
-            .partition(|p| p.case.control == Control3::Prescribed);
+            .partition(|p| p.case.control == CaseControl::Prescribed);
         let mut runs = Vec::new();
         for (what, batch) in [("analyses 1-2", prescribed), ("analyses 3-4", loaded)] {
             let t = Instant::now();

@@ -34,7 +34,7 @@ pub const OFFSETS: [f64; 3] = [0.1, 0.5, 0.5];
 
 /// How the DOFs of a case are controlled.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Control3 {
+pub enum CaseControl {
     /// All six DOFs prescribed (analyses 1 and 2).
     Prescribed,
     /// AP, IE, FE prescribed; SI, AA, ML under the nominal loads (the nominal run, analysis 3).
@@ -55,7 +55,7 @@ pub struct Case {
     /// Offset, mm or deg (signed); 0 without one.
     pub offset: f64,
     /// Control of the DOFs.
-    pub control: Control3,
+    pub control: CaseControl,
 }
 
 impl Case {
@@ -87,9 +87,9 @@ pub fn study_cases() -> Vec<Case> {
     for (a, &mag) in OFFSETS.iter().enumerate() {
         let analysis = a as u8 + 1;
         let (dofs, control): (&[(&'static str, Dof)], _) = if analysis < 3 {
-            (&TABLE12_DOFS, Control3::Prescribed)
+            (&TABLE12_DOFS, CaseControl::Prescribed)
         } else {
-            (&TABLE3_DOFS, Control3::Loaded)
+            (&TABLE3_DOFS, CaseControl::Loaded)
         };
         for &(label, dof) in dofs {
             for sign in [-1.0, 1.0] {
@@ -109,7 +109,7 @@ pub fn study_cases() -> Vec<Case> {
             label,
             dof: None,
             offset: 0.0,
-            control: Control3::Split(fraction),
+            control: CaseControl::Split(fraction),
         });
     }
     cases.push(Case {
@@ -117,7 +117,7 @@ pub fn study_cases() -> Vec<Case> {
         label: "check",
         dof: None,
         offset: 0.0,
-        control: Control3::Prescribed,
+        control: CaseControl::Prescribed,
     });
     cases
 }
@@ -128,7 +128,7 @@ pub const NOMINAL: Case = Case {
     label: "nominal",
     dof: None,
     offset: 0.0,
-    control: Control3::Loaded,
+    control: CaseControl::Loaded,
 };
 
 /// What a case's frames are built from.
@@ -165,8 +165,8 @@ impl ScenarioBuilder for Plan<'_> {
             coordinates: q,
         };
         Ok(match self.case.control {
-            Control3::Prescribed => Scenario::new(q.to_array().map(Control::Displacement)),
-            Control3::Loaded | Control3::Split(_) => Scenario::fregly_load(&targets),
+            CaseControl::Prescribed => Scenario::new(q.to_array().map(Control::Displacement)),
+            CaseControl::Loaded | CaseControl::Split(_) => Scenario::fregly_load(&targets),
         })
     }
 }
@@ -225,7 +225,7 @@ pub(crate) struct Run {
 fn failed(case: &Case, outcome: &FrameOutcome) -> bool {
     match outcome {
         FrameOutcome::Converged => false,
-        FrameOutcome::NoContact => case.control != Control3::Prescribed,
+        FrameOutcome::NoContact => case.control != CaseControl::Prescribed,
         _ => true,
     }
 }
@@ -449,7 +449,7 @@ mod tests {
             label: "FE",
             dof: Some(Dof::Fe),
             offset: 0.1,
-            control: Control3::Prescribed,
+            control: CaseControl::Prescribed,
         };
         let plan = Plan {
             case,
