@@ -36,7 +36,7 @@ use arthro_geometry::implant::{Implant, Preset};
 use arthro_geometry::{Compartment, Dof, JointCoordinates, TriMesh};
 use arthro_scenarios::{
     ContactJointModel, FrameSolution, FrameStatus, FrameTargets, Scenario, SolverOptions, Wrench,
-    solve_frame,
+    solve_frame_with_restarts,
 };
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
 
@@ -329,7 +329,8 @@ impl TruthModel {
             loads,
             coordinates: q,
         };
-        solve_frame(model, &Scenario::lc(&frame), &q, &self.params.solver)
+        // The driver's start strategy: this start, then seated in SI (from it and from above).
+        solve_frame_with_restarts(model, &Scenario::lc(&frame), (q, &[]), &self.params.solver)
             .map_err(|e| Error::model(&format!("{what} frame {i}"), &e))
     }
 

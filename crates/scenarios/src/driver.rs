@@ -545,10 +545,16 @@ fn seated<M: crate::solver::JointForceModel + ?Sized>(
 /// window of arthro-contact (`ContactOptions::window`).
 const SEAT_LIFT_MM: f64 = 3.0;
 
-/// Solves a frame from `first`, then from each of `others` in turn until one converges, and
-/// finally from the last start seated in SI ([`seated`]); the iterations of every attempt are
-/// counted. Returns the last attempt's solution if none converges.
-fn solve_with_restarts<M: crate::solver::JointForceModel + ?Sized>(
+/// Solves one frame from each of `first` and `others` in turn until one converges, and finally
+/// from the last start *seated* (SI alone solved under its load with every other unknown held,
+/// from that start and from 3 mm above it), then the full frame from there: the driver's start
+/// strategy (module documentation), for callers that run their own frame loop. The returned
+/// [`FrameSolution::iterations`] count every attempt; if none converges, the solution from the
+/// last start is returned with its status.
+///
+/// # Errors
+/// Those of [`solve_frame`].
+pub fn solve_frame_with_restarts<M: crate::solver::JointForceModel + ?Sized>(
     model: &mut M,
     scenario: &Scenario,
     (first, others): (JointCoordinates, &[JointCoordinates]),
@@ -599,11 +605,12 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
         let time_s = trial.time_s()[k];
         let scenario = scenario.build(k, t)?;
         let tries = starts(&history, k, trial.time_s(), first_start);
-        let solved = solve_with_restarts(&mut forces, &scenario, (tries[0], &tries[1..]), opts)
-            .and_then(|sol| {
-                let contact = forces.0.contact_at(&sol.coordinates)?;
-                Ok((sol, contact))
-            });
+        let solved =
+            solve_frame_with_restarts(&mut forces, &scenario, (tries[0], &tries[1..]), opts)
+                .and_then(|sol| {
+                    let contact = forces.0.contact_at(&sol.coordinates)?;
+                    Ok((sol, contact))
+                });
         match solved {
             Ok((sol, contact)) => {
                 let (worst_dof, worst_residual) = sol.worst_residual(opts);

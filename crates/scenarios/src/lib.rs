@@ -53,7 +53,7 @@ pub use contact_model::ContactJointModel;
 pub use control::{Control, FrameTargets, Preset, Scenario, Wrench};
 pub use driver::{
     DriverOptions, FrameOutcome, FrameReport, ScenarioBuilder, SimulatedTrial, TrialJob,
-    frame_targets, simulate_batch, simulate_trial,
+    frame_targets, simulate_batch, simulate_trial, solve_frame_with_restarts,
 };
 pub use error::ScenarioError;
 pub use joint_model::{JointForces, JointModel, NamedLigament};

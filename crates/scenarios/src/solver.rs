@@ -64,9 +64,11 @@
 //! * **Watchdog on the energy merit**: two merits joined by "or" are not a merit; a step
 //!   accepted on energy can undo one accepted on the residual, and Newton can then cycle between
 //!   two poses forever (seen on meshed conforming contact, where the energy merit's linearised
-//!   applied work is not exact). So at most `ENERGY_ONLY_STEPS` (3) steps in a row may be
-//!   accepted on the energy alone without a new best residual; then only the residual merit
-//!   accepts, until the residual norm reaches a new best (by the Armijo fraction).
+//!   applied work is not exact). So at most `ENERGY_ONLY_STEPS` (3) steps that the energy alone
+//!   accepts while the residual norm grows may come without a new best residual; then only the
+//!   residual merit accepts, until the residual norm reaches a new best (by the Armijo
+//!   fraction). Steps at a constant residual (a loaded femur out of contact falling toward the
+//!   insert) are not counted.
 //! * **Start** from the caller's coordinates (the previous frame's solution), with the
 //!   displacement-controlled DOFs set to their targets.
 //! * **Status**: [`FrameStatus::Converged`] when every unknown's residual is within its
@@ -509,7 +511,10 @@ pub fn solve_frame<M: JointForceModel + ?Sized>(
                 if phi <= (1.0 - ARMIJO) * best_phi {
                     best_phi = phi;
                     energy_only_left = ENERGY_ONLY_STEPS;
-                } else if !residual_ok {
+                } else if !residual_ok && phi > phi0 {
+                    // Accepted on energy while the residual grew. (Out of contact, a loaded
+                    // femur falls toward the insert at a constant residual: those steps are
+                    // not counted.)
                     energy_only_left -= 1;
                 }
                 if alpha == 1.0 {

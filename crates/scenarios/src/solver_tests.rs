@@ -334,7 +334,7 @@ fn ligament_restraint_balances_a_load() {
     );
 }
 
-/// A linear SI spring `Q_si = -k (si - s0)` that reports half its true stiffness and an
+/// A linear SI spring `Q_si = -k (si - s0)` that reports 0.45 of its true stiffness and an
 /// "energy" that falls at every evaluation, whatever the pose: the two ways a merit can mislead
 /// (a derivative that is too soft, as across a kink of a meshed contact, and an energy merit that
 /// does not see the residual, as with the linearised work of a non-conservative load).
@@ -350,7 +350,7 @@ impl JointForceModel for MisleadingSpring {
         let mut f = Vector6::zeros();
         let mut d = Matrix6::zeros();
         f[Dof::Si.index()] = -self.k * (q.si - self.s0);
-        d[(Dof::Si.index(), Dof::Si.index())] = -0.5 * self.k;
+        d[(Dof::Si.index(), Dof::Si.index())] = -0.45 * self.k;
         Ok(ModelResponse {
             generalized_force: f,
             derivative: d,
@@ -362,12 +362,12 @@ impl JointForceModel for MisleadingSpring {
 
 #[test]
 fn energy_merit_cannot_keep_a_newton_two_cycle_going() {
-    // With half the true stiffness, every Newton step overshoots by exactly 2x: si alternates
-    // between s0 - 0.1 and s0 + 0.1 with residuals -+100 N. Accepting steps on the energy merit
-    // alone (here always "decreasing") would keep that 2-cycle forever, as seen on meshed
-    // conforming contact (issue 5). After ENERGY_ONLY_STEPS such steps without a new best
-    // residual, only the residual merit accepts: the full step is rejected and its half lands
-    // on the equilibrium s0 (closed form).
+    // With 0.45 of the true stiffness, every Newton step overshoots by 1/0.45 = 2.2x: si
+    // oscillates about s0 with residuals growing by 1.2x per step. Accepting steps on the energy
+    // merit alone (here always "decreasing") would keep that oscillation going, as the 2-cycles
+    // seen on meshed conforming contact (issue 5). After ENERGY_ONLY_STEPS such steps without a
+    // new best residual, only the residual merit accepts, and the backtracking line search
+    // brings si to the equilibrium s0 (closed form).
     let mut spring = MisleadingSpring {
         k: 1000.0,
         s0: 1.0,
@@ -388,9 +388,8 @@ fn energy_merit_cannot_keep_a_newton_two_cycle_going() {
         sol.iterations
     );
     assert!((sol.coordinates.si - 1.0).abs() < opts.force_tolerance / 1000.0);
-    assert!(
-        sol.iterations <= ENERGY_ONLY_STEPS + 3,
-        "{} iterations",
-        sol.iterations
-    );
+    // Each round of 3 energy-only steps (residual x 1.2^3) and one halved step (x 0.11) cuts the
+    // residual about 5x: 5 decades in about 7 rounds of 4-5 iterations. Without the watchdog
+    // the residual grows until the iteration budget runs out.
+    assert!(sol.iterations <= 40, "{} iterations", sol.iterations);
 }
