@@ -9,7 +9,7 @@
 //! |---|---|---|
 //! | [`lc_dc_ldcs`] | LDCS 2023 (papers.md A): LC, DC and LDCS on 29 trials | runs |
 //! | - | Fregly et al. 2008 (papers.md B) | not available yet (issue 7) |
-//! | - | Guo et al. 2024 (papers.md C) | not available yet (issue 8) |
+//! | [`tibial_slope`] | Guo et al. 2024 (papers.md C): posterior tibial slope sweep, joint-level | runs |
 //!
 //! Implants come from [`implant`]: the parametric ultra-congruent preset, or a directory with
 //! `femur.stl`, `insert.stl` and an `implant.toml` manifest.
@@ -28,5 +28,6 @@
 mod error;
 pub mod implant;
 pub mod lc_dc_ldcs;
+pub mod tibial_slope;
 
 pub use error::Error;

@@ -24,7 +24,7 @@ enum Study {
     /// Fregly et al. 2008: sensitivity of contact to kinematic errors (Tables 1-4).
     FreglySensitivity,
     /// Guo et al. 2024: the posterior tibial slope sweep, joint-level.
-    TibialSlope,
+    TibialSlope(TibialSlopeArgs),
 }
 
 #[derive(Args, Debug, Clone)]
@@ -53,6 +53,23 @@ struct LcDcLdcsArgs {
     /// default) or winter (2nd order run twice, cut-off corrected to -3 dB at 6 Hz).
     #[arg(long, default_value = "scipy", value_parser = parse_filter)]
     filter: FilterReading,
+    /// No progress bar.
+    #[arg(long)]
+    no_progress: bool,
+}
+
+#[derive(Args, Debug, Clone)]
+struct TibialSlopeArgs {
+    /// Output directory.
+    #[arg(long, default_value = "target/reproductions/tibial-slope")]
+    out: PathBuf,
+    /// Trials: DIR/measured/*.csv or DIR/*.csv with K5R_level_walking and K5R_squat; default:
+    /// the datasets-synthetic trials, generated into its cache on first use.
+    #[arg(long)]
+    data: Option<PathBuf>,
+    /// Reduced run (three slopes, coarse mesh, every fourth frame), for the CI test.
+    #[arg(long)]
+    quick: bool,
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
@@ -117,15 +134,50 @@ fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
     }
 }
 
+fn tibial_slope(args: TibialSlopeArgs) -> ExitCode {
+    let job = reproductions::tibial_slope::Job {
+        out: args.out,
+        data: args.data,
+        quick: args.quick,
+        progress: !args.no_progress,
+    };
+    let outcome = match job.run() {
+        Ok(o) => o,
+        Err(e) => {
+            eprintln!("reproductions tibial-slope: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    println!(
+        "{} simulations, {} frames, {} Newton iterations; {:.1} s wall time",
+        outcome.simulations, outcome.frames, outcome.iterations, outcome.wall_seconds
+    );
+    println!(
+        "wrote {} files to {}",
+        outcome.files.len(),
+        job.out.display()
+    );
+    if outcome.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        eprintln!(
+            "{} simulation(s) with failed frames:",
+            outcome.failures.len()
+        );
+        for f in &outcome.failures {
+            eprintln!("  {f}");
+        }
+        ExitCode::FAILURE
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match cli.study {
         Study::LcDcLdcs(args) => lc_dc_ldcs(args),
-        Study::FreglySensitivity | Study::TibialSlope => {
-            let (name, issue) = match cli.study {
-                Study::FreglySensitivity => ("fregly-sensitivity", 7),
-                _ => ("tibial-slope", 8),
-            };
+        Study::TibialSlope(args) => tibial_slope(args),
+        Study::FreglySensitivity => {
+            let (name, issue) = ("fregly-sensitivity", 7);
             // Honest status until the study's pipeline exists: say so and fail, never print
             // numbers.
             eprintln!(

@@ -1,0 +1,259 @@
+//! Figures in the manner of the paper's Figures 4, 5 and 7 (one curve per slope over the cycle,
+//! walking and squat side by side) and a summary of the sweep, as SVG (text as SVG `<text>`, no
+//! font file needed).
+//!
+//! - `figure4_kinematics_cop.svg`: femoral AP translation relative to the tibial component, and
+//!   the medial and lateral AP centres of pressure;
+//! - `figure5_contact_forces.svg`: total AP and axial contact force;
+//! - `figure7_contact_moments.svg`: FE, AA and IE contact moments;
+//! - `sweep_summary.svg`: every output of `sweep.csv` against the slope.
+
+use std::path::{Path, PathBuf};
+
+use plotters::prelude::*;
+
+use super::run::{Batch, Series};
+use super::tables::{Computed, OUTPUTS};
+use crate::Error;
+
+type Pick = fn(&Series) -> &[f64];
+
+fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
+    move |message| Error::Plot {
+        file: file.to_string(),
+        message,
+    }
+}
+
+/// Blue (least slope) to red (most slope).
+fn colour(i: usize, n: usize) -> RGBColor {
+    let t = if n > 1 {
+        i as f64 / (n - 1) as f64
+    } else {
+        0.0
+    };
+    RGBColor(
+        (30.0 + 200.0 * t) as u8,
+        (60.0 + 40.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+        (220.0 - 190.0 * t) as u8,
+    )
+}
+
+pub(crate) fn draw(b: &Batch, c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
+    let fig4: [(&str, Pick); 3] = [
+        ("femoral AP translation (mm, + anterior)", |s| &s.ap_mm),
+        ("medial CoP AP (mm, + anterior)", |s| &s.cop_medial_ap_mm),
+        ("lateral CoP AP (mm, + anterior)", |s| &s.cop_lateral_ap_mm),
+    ];
+    let fig5: [(&str, Pick); 2] = [
+        ("AP contact force (N, + anterior on tibia)", |s| {
+            &s.force_ap_n
+        }),
+        ("axial contact force F_z (N, - compression)", |s| {
+            &s.force_si_n
+        }),
+    ];
+    let fig7: [(&str, Pick); 3] = [
+        ("FE contact moment (N m)", |s| &s.moment_fe_nm),
+        ("AA contact moment (N m)", |s| &s.moment_aa_nm),
+        ("IE contact moment (N m)", |s| &s.moment_ie_nm),
+    ];
+    Ok(vec![
+        grid(
+            b,
+            out,
+            "figure4_kinematics_cop.svg",
+            "Femoral AP translation and AP centres of pressure (tibial component frame) per posterior tibial slope",
+            &fig4,
+        )?,
+        grid(
+            b,
+            out,
+            "figure5_contact_forces.svg",
+            "Total contact forces on the tibial component per posterior tibial slope",
+            &fig5,
+        )?,
+        grid(
+            b,
+            out,
+            "figure7_contact_moments.svg",
+            "Contact moments on the tibial component (at its origin) per posterior tibial slope",
+            &fig7,
+        )?,
+        summary(c, b, out)?,
+    ])
+}
+
+/// Converged frames of one series as (% of cycle, value).
+fn points(time: &[f64], s: &Series, pick: Pick) -> Vec<(f64, f64)> {
+    let (t0, t1) = (
+        time.first().copied().unwrap_or(0.0),
+        time.last().copied().unwrap_or(1.0),
+    );
+    let span = (t1 - t0).max(1e-9);
+    pick(s)
+        .iter()
+        .enumerate()
+        .filter(|(k, v)| s.converged.get(*k).copied().unwrap_or(false) && v.is_finite())
+        .map(|(k, v)| (100.0 * (time[k] - t0) / span, *v))
+        .collect()
+}
+
+fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+fn grid(
+    b: &Batch,
+    out: &Path,
+    name: &str,
+    title: &str,
+    rows: &[(&str, Pick)],
+) -> Result<PathBuf, Error> {
+    let path = out.join(name);
+    let e = plot_error(name);
+    let s = |x: &dyn std::fmt::Display| x.to_string();
+    let cols = b.activities.len().max(1);
+    let root = SVGBackend::new(&path, (700 * cols as u32, 330 * rows.len() as u32 + 40))
+        .into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
+    let root = root
+        .titled(title, ("sans-serif", 20))
+        .map_err(|x| e(s(&x)))?;
+    let panels = root.split_evenly((rows.len(), cols));
+    let n = b.slopes_deg.len();
+    for (ri, (label, pick)) in rows.iter().enumerate() {
+        for (ai, a) in b.activities.iter().enumerate() {
+            let panel = &panels[ri * cols + ai];
+            let curves: Vec<(usize, Vec<(f64, f64)>)> = a
+                .per_slope
+                .iter()
+                .enumerate()
+                .filter_map(|(si, r)| {
+                    r.as_ref()
+                        .ok()
+                        .map(|ser| (si, points(&a.time_s, ser, *pick)))
+                })
+                .collect();
+            let (lo, hi) = range(curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
+            let mut chart = ChartBuilder::on(panel)
+                .caption(format!("{}: {label}", a.label), ("sans-serif", 15))
+                .margin(10)
+                .x_label_area_size(35)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0f64..100f64, lo..hi)
+                .map_err(|x| e(s(&x)))?;
+            chart
+                .configure_mesh()
+                .x_desc("cycle (%)")
+                .y_desc(
+                    label
+                        .split(" (")
+                        .nth(1)
+                        .map_or(String::new(), |u| format!("({}", u)),
+                )
+                .draw()
+                .map_err(|x| e(s(&x)))?;
+            for (si, pts) in curves {
+                let col = colour(si, n);
+                chart
+                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
+                    .map_err(|x| e(s(&x)))?
+                    .label(format!("PTS {:+} deg", b.slopes_deg[si]))
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
+                    });
+            }
+            if ri == 0 && ai == 0 {
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 11))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw()
+                    .map_err(|x| e(s(&x)))?;
+            }
+        }
+    }
+    root.present().map_err(|x| e(s(&x)))?;
+    Ok(out.join(name))
+}
+
+fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
+    let name = "sweep_summary.svg";
+    let path = out.join(name);
+    let e = plot_error(name);
+    let s = |x: &dyn std::fmt::Display| x.to_string();
+    let root = SVGBackend::new(&path, (1500, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
+    let root = root
+        .titled(
+            "Outputs of sweep.csv against the posterior tibial slope",
+            ("sans-serif", 20),
+        )
+        .map_err(|x| e(s(&x)))?;
+    let (x0, x1) = (
+        b.slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
+        b.slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
+    );
+    let styles = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
+    for (oi, (panel, output)) in root.split_evenly((2, 5)).iter().zip(OUTPUTS).enumerate() {
+        let vals = c
+            .sweep
+            .iter()
+            .map(|r| r.values[oi])
+            .filter(|v| v.is_finite());
+        let (lo, hi) = range(vals);
+        let unit = output.rsplit('_').next().unwrap_or("");
+        let mut chart = ChartBuilder::on(panel)
+            .caption(output, ("sans-serif", 14))
+            .margin(8)
+            .x_label_area_size(30)
+            .y_label_area_size(55)
+            .build_cartesian_2d(x0..x1, lo..hi)
+            .map_err(|x| e(s(&x)))?;
+        chart
+            .configure_mesh()
+            .x_desc("PTS (deg)")
+            .y_desc(unit)
+            .draw()
+            .map_err(|x| e(s(&x)))?;
+        for (ai, a) in b.activities.iter().enumerate() {
+            let col = styles[ai % 2];
+            let pts: Vec<(f64, f64)> = c
+                .sweep
+                .iter()
+                .filter(|r| r.activity == a.label && r.values[oi].is_finite())
+                .map(|r| (r.slope_deg, r.values[oi]))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
+                .map_err(|x| e(s(&x)))?
+                .label(a.label)
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
+                });
+            chart
+                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))
+                .map_err(|x| e(s(&x)))?;
+        }
+        if oi == 0 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|x| e(s(&x)))?;
+        }
+    }
+    root.present().map_err(|x| e(s(&x)))?;
+    Ok(out.join(name))
+}

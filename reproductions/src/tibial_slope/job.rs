@@ -1,0 +1,142 @@
+//! The `tibial-slope` command: where the K5R trials and the implant come from, then
+//! [`run_study`].
+
+use std::path::PathBuf;
+
+use arthro::data::Trial;
+use arthro::geometry::implant::Preset;
+use datasets_synthetic as synth;
+
+use super::{ActivityInput, Outcome, QUICK_SLOPES_DEG, SLOPES_DEG, StudyOptions, run_study};
+use crate::Error;
+use crate::implant::{ElementSizes, ImplantSource, load};
+use crate::lc_dc_ldcs::{FilterReading, TrialInput, load_trials};
+
+/// The activities of the paper: (trial file stem, label). The paper's subject is CAMS-Knee K5R;
+/// here it is the synthetic K5R of datasets-synthetic (95.6 kg, right knee), or any trials with
+/// these names given with `--data`.
+pub const ACTIVITIES: [(&str, &str); 2] =
+    [("K5R_level_walking", "walking"), ("K5R_squat", "squat")];
+
+/// The quick run keeps every n-th frame (our choice: a quarter of the frames).
+pub const QUICK_STRIDE: usize = 4;
+
+/// The command's settings (see `reproductions tibial-slope --help`).
+#[derive(Debug, Clone)]
+pub struct Job {
+    /// Output directory.
+    pub out: PathBuf,
+    /// Trial directory (`DIR/measured/*.csv` or `DIR/*.csv`) holding `K5R_level_walking` and
+    /// `K5R_squat`; `None`: the datasets-synthetic set, generated into its cache on first use.
+    pub data: Option<PathBuf>,
+    /// Reduced run: three slopes, coarse mesh, every fourth frame.
+    pub quick: bool,
+    /// Progress bar on stderr.
+    pub progress: bool,
+}
+
+fn every_nth(trial: &Trial, n: usize) -> Result<Trial, Error> {
+    let keep: Vec<usize> = (0..trial.len()).step_by(n.max(1)).collect();
+    let time = keep.iter().map(|&k| trial.time_s()[k]).collect();
+    let mut out = Trial::new(time)?;
+    out.metadata = trial.metadata.clone();
+    for c in trial.channels() {
+        let v = keep.iter().map(|&k| c.values()[k]).collect();
+        out.push_channel(c.name().to_string(), c.unit().to_string(), v)?;
+    }
+    Ok(out)
+}
+
+fn pick(trials: &[TrialInput], stem: &str, activity: &str) -> Result<TrialInput, Error> {
+    trials
+        .iter()
+        .find(|t| t.name == stem)
+        .or_else(|| {
+            trials
+                .iter()
+                .find(|t| t.activity() == Some(activity.replace('_', " ").as_str()))
+        })
+        .cloned()
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "no trial named {stem} (or with activity {activity})"
+            ))
+        })
+}
+
+impl Job {
+    /// The trials of the study, filtered (6 Hz, the LDCS paper's processing, our choice for
+    /// this study too) and, for a quick run, thinned.
+    fn inputs(&self) -> Result<(Vec<ActivityInput>, String), Error> {
+        let (dir, what) = match &self.data {
+            Some(d) => {
+                if !d.is_dir() {
+                    return Err(Error::Input(format!("{}: not a directory", d.display())));
+                }
+                (d.clone(), format!("trials from {}", d.display()))
+            }
+            None => {
+                let cache = synth::generate::default_cache_dir();
+                let dir = synth::ensure_dataset_with(&cache, &synth::Options::default())?;
+                let what = format!(
+                    "datasets-synthetic measured trials of the synthetic K5R (seed {}, nominal error \
+                     model), cached in {}",
+                    synth::generate::DEFAULT_SEED,
+                    dir.display()
+                );
+                (dir, what)
+            }
+        };
+        let trials = load_trials(&dir)?;
+        let mut out = Vec::new();
+        for (stem, label) in ACTIVITIES {
+            let activity = stem.trim_start_matches("K5R_");
+            let t = pick(&trials, stem, activity)?.filtered(FilterReading::Scipy)?;
+            let trial = if self.quick {
+                every_nth(&t.measured, QUICK_STRIDE)?
+            } else {
+                t.measured
+            };
+            out.push(ActivityInput {
+                label,
+                source: t.name.clone(),
+                trial,
+            });
+        }
+        Ok((out, what))
+    }
+
+    /// Runs the job.
+    ///
+    /// # Errors
+    /// As [`run_study`], and loading the implant or the trials.
+    pub fn run(&self) -> Result<Outcome, Error> {
+        let sizes = if self.quick {
+            ElementSizes::COARSE
+        } else {
+            ElementSizes::PAPER
+        };
+        let implant = load(&ImplantSource::UltraCongruent, sizes)?;
+        let mut params = Preset::UltraCongruent.params();
+        params.femur.element_size_mm = sizes.femur_mm;
+        params.insert.element_size_mm = sizes.insert_mm;
+        let (inputs, what) = self.inputs()?;
+        let mut provenance = vec![what];
+        let slopes: Vec<f64> = if self.quick {
+            provenance.push(format!(
+                "quick run: slopes {QUICK_SLOPES_DEG:?} deg, coarse mesh ({} mm femur, {} mm \
+                 insert), every {QUICK_STRIDE}th frame",
+                sizes.femur_mm, sizes.insert_mm
+            ));
+            QUICK_SLOPES_DEG.to_vec()
+        } else {
+            SLOPES_DEG.to_vec()
+        };
+        let options = StudyOptions {
+            slopes_deg: slopes,
+            progress: self.progress,
+            provenance,
+        };
+        run_study(&inputs, &implant, &params, &options, &self.out)
+    }
+}

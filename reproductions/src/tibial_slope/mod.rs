@@ -1,0 +1,158 @@
+//! Guo et al. 2024 (papers.md C): the posterior tibial slope (PTS) sweep, joint-level.
+//!
+//! The part of the paper's COMAK study that a tibiofemoral model with ligaments can answer:
+//! the ultra-congruent implant ([`crate::implant`]) with the paper's ligament bundles
+//! ([`ligaments`]), flexion prescribed and the other five DOFs under the synthetic K5R walking
+//! and squat loads taken in the tibial bone frame ([`model`]), the tibial component rotated
+//! about the medio-lateral axis from -5 to 19 deg in 2 deg steps ([`transform`]), 13 models per
+//! activity run in parallel ([`arthro::scenarios::simulate_batch`]). Outputs: `sweep.csv`,
+//! `spearman.csv` ([`tables`]), three SVG figures and `report.md`.
+//!
+//! Muscles, the patella and the patellofemoral joint are not modelled: the paper's findings on
+//! the quadriceps, the patellofemoral contact and the patellar tendon cannot be tested here.
+
+mod figures;
+mod job;
+pub mod ligaments;
+pub mod model;
+mod report;
+mod run;
+pub mod tables;
+pub mod transform;
+
+use std::path::{Path, PathBuf};
+
+use arthro::data::Trial;
+use arthro::geometry::JointCoordinates;
+
+use crate::Error;
+use crate::implant::LoadedImplant;
+
+pub use job::{ACTIVITIES, Job};
+
+/// The sweep of the paper: -5 to 19 deg in 2 deg steps (13 models), deg.
+pub const SLOPES_DEG: [f64; 13] = [
+    -5.0, -3.0, -1.0, 1.0, 3.0, 5.0, 7.0, 9.0, 11.0, 13.0, 15.0, 17.0, 19.0,
+];
+
+/// The slopes of a quick run (our choice: both ends and the baseline), deg.
+pub const QUICK_SLOPES_DEG: [f64; 3] = [-5.0, 7.0, 19.0];
+
+/// The ligaments, in table and report order (names of `data/lenhart2015_ligaments.csv`).
+pub const LIGAMENTS: [&str; 7] = ["sMCL", "dMCL", "POL", "LCL", "PFL", "pCAP", "ITB"];
+
+/// One activity's input: its label and the filtered right-knee trial.
+#[derive(Debug, Clone)]
+pub struct ActivityInput {
+    /// `walking` or `squat`.
+    pub label: &'static str,
+    /// Where it came from (for the report).
+    pub source: String,
+    /// The trial (canonical channels, right knee, low-passed).
+    pub trial: Trial,
+}
+
+/// One simulation with failed frames (or that could not run).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimulationFailure {
+    /// Activity label.
+    pub activity: &'static str,
+    /// Slope, deg.
+    pub slope_deg: f64,
+    /// Frames that did not converge.
+    pub failed_frames: usize,
+    /// Frames of the trial.
+    pub frames: usize,
+    /// The first failure.
+    pub message: String,
+}
+
+impl std::fmt::Display for SimulationFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} slope {:+} deg: {} of {} frames failed; {}",
+            self.activity, self.slope_deg, self.failed_frames, self.frames, self.message
+        )
+    }
+}
+
+/// What a run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// Simulations run.
+    pub simulations: usize,
+    /// The simulations with failed frames; the tables use the frames that converged in every
+    /// model of the activity, and the run counts as failed.
+    pub failures: Vec<SimulationFailure>,
+    /// Wall time of the batch, s.
+    pub wall_seconds: f64,
+    /// Frames solved (all simulations).
+    pub frames: usize,
+    /// Newton iterations (all simulations).
+    pub iterations: usize,
+    /// Files written.
+    pub files: Vec<PathBuf>,
+}
+
+/// Settings of [`run_study`].
+#[derive(Debug, Clone)]
+pub struct StudyOptions {
+    /// Slopes, deg (ascending).
+    pub slopes_deg: Vec<f64>,
+    /// Progress bar on stderr.
+    pub progress: bool,
+    /// Text about the inputs for the report.
+    pub provenance: Vec<String>,
+}
+
+/// Runs the sweep on `inputs` and writes every output into `out`.
+///
+/// # Errors
+/// Unusable inputs, a model that cannot be built, or writing the outputs. Failed frames are
+/// not errors: they are listed in [`Outcome::failures`] and the report.
+pub fn run_study(
+    inputs: &[ActivityInput],
+    implant: &LoadedImplant,
+    params: &arthro::geometry::implant::ImplantParams,
+    options: &StudyOptions,
+    out: &Path,
+) -> Result<Outcome, Error> {
+    if inputs.is_empty() || options.slopes_deg.len() < 2 {
+        return Err(Error::Input(
+            "the sweep needs at least one activity and two slopes".into(),
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let bundles = ligaments::bundles(
+        params,
+        &transform::SlopeTransform::k5r(transform::BASELINE_SLOPE_DEG),
+    )?;
+    let nominal = JointCoordinates {
+        si: params.femur.distal_radius_mm,
+        ..JointCoordinates::default()
+    };
+    let batch = run::simulate(
+        inputs,
+        &options.slopes_deg,
+        implant,
+        &bundles,
+        nominal,
+        options.progress,
+    )?;
+    let computed = tables::compute(&batch);
+    let mut files = tables::write_tables(&computed, out)?;
+    files.extend(figures::draw(&batch, &computed, out)?);
+    let text = report::render(&batch, &computed, &bundles, implant, inputs, options);
+    let path = out.join("report.md");
+    std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
+    files.push(path);
+    Ok(Outcome {
+        simulations: inputs.len() * options.slopes_deg.len(),
+        failures: batch.failures.clone(),
+        wall_seconds: batch.wall_seconds,
+        frames: batch.frames,
+        iterations: batch.iterations,
+        files,
+    })
+}

@@ -1,0 +1,243 @@
+//! The 26 simulations (13 slopes x 2 activities) through arthro-scenarios' `simulate_batch`,
+//! reduced to the per-frame series the tables and figures use.
+
+use std::time::Instant;
+
+use arthro::contact::FreglyLaw;
+use arthro::geometry::JointCoordinates;
+use arthro::scenarios::{
+    DriverOptions, JointModel, ScenarioBuilder, SimulatedTrial, TrialJob, simulate_batch,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use super::ligaments::Bundle;
+use super::model::{joint_model, scenario, solver_options, start, trial_at_slope};
+use super::transform::SlopeTransform;
+use super::{ActivityInput, SimulationFailure};
+use crate::Error;
+use crate::implant::LoadedImplant;
+
+/// The per-frame series of one simulation (public units: mm, deg, N, N*m), every frame (failed
+/// ones included, flagged by `converged`).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Series {
+    pub ap_mm: Vec<f64>,
+    /// The femoral origin's AP position in the tibial bone frame (`y` of `R_BC(s) p`), mm.
+    pub ap_bone_mm: Vec<f64>,
+    pub ie_deg: Vec<f64>,
+    pub cop_medial_ap_mm: Vec<f64>,
+    pub cop_lateral_ap_mm: Vec<f64>,
+    pub force_ap_n: Vec<f64>,
+    pub force_si_n: Vec<f64>,
+    pub moment_fe_nm: Vec<f64>,
+    pub moment_aa_nm: Vec<f64>,
+    pub moment_ie_nm: Vec<f64>,
+    /// Summed tension of each ligament (sMCL, ...), in [`super::LIGAMENTS`] order, N.
+    pub ligament_n: Vec<Vec<f64>>,
+    pub converged: Vec<bool>,
+    pub iterations: usize,
+}
+
+/// One activity's results: per slope, the series or the error that stopped the simulation.
+pub(crate) struct ActivityResults {
+    pub label: &'static str,
+    pub time_s: Vec<f64>,
+    pub per_slope: Vec<Result<Series, String>>,
+}
+
+/// The whole batch.
+pub(crate) struct Batch {
+    pub slopes_deg: Vec<f64>,
+    pub activities: Vec<ActivityResults>,
+    pub failures: Vec<SimulationFailure>,
+    pub wall_seconds: f64,
+    pub frames: usize,
+    pub iterations: usize,
+}
+
+fn channel(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, String> {
+    sim.output
+        .values(name)
+        .map(<[f64]>::to_vec)
+        .ok_or_else(|| format!("the driver's output has no `{name}` channel"))
+}
+
+/// The femoral origin's `y` in the bone frame at every frame: the origin `p` of the pose of the
+/// output coordinates (component frame), rotated by `R_BC(s)`.
+fn ap_in_bone(sim: &SimulatedTrial, slope: &SlopeTransform) -> Result<Vec<f64>, String> {
+    let names = ["fe_deg", "aa_deg", "ie_deg", "ml_mm", "ap_mm", "si_mm"];
+    let cols: Vec<Vec<f64>> = names
+        .iter()
+        .map(|n| channel(sim, n))
+        .collect::<Result<_, _>>()?;
+    let r = slope.bone_from_component();
+    Ok((0..sim.output.len())
+        .map(|k| {
+            let q = JointCoordinates::from_degrees_mm(
+                cols[0][k], cols[1][k], cols[2][k], cols[3][k], cols[4][k], cols[5][k],
+            );
+            (r * q.to_pose().translation.vector).y
+        })
+        .collect())
+}
+
+fn series(
+    sim: &SimulatedTrial,
+    bundles: &[Bundle],
+    slope: &SlopeTransform,
+) -> Result<Series, String> {
+    let mut ligament_n = vec![vec![0.0; sim.output.len()]; super::LIGAMENTS.len()];
+    for b in bundles {
+        let f = channel(sim, &arthro::scenarios::driver::channels::ligament(&b.name))?;
+        if let Some(i) = super::LIGAMENTS.iter().position(|l| *l == b.ligament) {
+            for (acc, v) in ligament_n[i].iter_mut().zip(f) {
+                *acc += v;
+            }
+        }
+    }
+    Ok(Series {
+        ap_mm: channel(sim, "ap_mm")?,
+        ap_bone_mm: ap_in_bone(sim, slope)?,
+        ie_deg: channel(sim, "ie_deg")?,
+        cop_medial_ap_mm: channel(sim, "cop_medial_ap_mm")?,
+        cop_lateral_ap_mm: channel(sim, "cop_lateral_ap_mm")?,
+        force_ap_n: channel(sim, "force_ap_N")?,
+        force_si_n: channel(sim, "force_si_N")?,
+        moment_fe_nm: channel(sim, "moment_fe_Nm")?,
+        moment_aa_nm: channel(sim, "moment_aa_Nm")?,
+        moment_ie_nm: channel(sim, "moment_ie_Nm")?,
+        ligament_n,
+        converged: sim
+            .frames
+            .iter()
+            .map(|f| f.outcome.is_converged())
+            .collect(),
+        iterations: sim.frames.iter().map(|f| f.iterations).sum(),
+    })
+}
+
+/// Builds the 13 models (one per slope, shared by both activities), the transformed trials,
+/// and runs every (activity, slope) pair in parallel.
+pub(crate) fn simulate(
+    inputs: &[ActivityInput],
+    slopes_deg: &[f64],
+    implant: &LoadedImplant,
+    bundles: &[Bundle],
+    nominal: JointCoordinates,
+    progress: bool,
+) -> Result<Batch, Error> {
+    let transforms: Vec<SlopeTransform> =
+        slopes_deg.iter().map(|s| SlopeTransform::k5r(*s)).collect();
+    let models: Vec<JointModel<FreglyLaw>> = transforms
+        .iter()
+        .map(|t| joint_model(&implant.model, bundles, t))
+        .collect::<Result<_, _>>()?;
+    let trials: Vec<Vec<arthro::data::Trial>> = inputs
+        .iter()
+        .map(|a| {
+            transforms
+                .iter()
+                .map(|t| trial_at_slope(&a.trial, t))
+                .collect::<Result<Vec<_>, _>>()
+        })
+        .collect::<Result<_, _>>()?;
+    let builder: &dyn ScenarioBuilder = &scenario;
+    let mut jobs = Vec::new();
+    for (a, input) in inputs.iter().enumerate() {
+        for (s, slope) in slopes_deg.iter().enumerate() {
+            jobs.push(TrialJob {
+                name: format!("{} slope {slope:+} deg", input.label),
+                model: &models[s],
+                trial: &trials[a][s],
+                scenario: builder,
+            });
+        }
+    }
+    // The solver sets the prescribed flexion itself; every job starts at the nominal pose.
+    let options = DriverOptions {
+        solver: solver_options(),
+        start: Some(start(nominal, 0.0)),
+    };
+    let bar = if progress {
+        let b = ProgressBar::new(jobs.len() as u64);
+        if let Ok(style) = ProgressStyle::with_template(
+            "tibial slope [{elapsed_precise}] {bar:40} {pos}/{len} simulations",
+        ) {
+            b.set_style(style);
+        }
+        b
+    } else {
+        ProgressBar::hidden()
+    };
+    let t0 = Instant::now();
+    let results = simulate_batch(&jobs, &options, Some(&bar));
+    bar.finish_and_clear();
+    let wall_seconds = t0.elapsed().as_secs_f64();
+
+    let mut failures = Vec::new();
+    let mut activities = Vec::new();
+    let mut frames = 0;
+    let mut iterations = 0;
+    let mut it = results.into_iter();
+    for input in inputs {
+        let mut per_slope = Vec::new();
+        for slope in slopes_deg {
+            let r = it
+                .next()
+                .ok_or_else(|| Error::Input("the batch lost a result".into()))?;
+            let entry = match r {
+                Ok(sim) => {
+                    let failed = sim.failures();
+                    if let Some(f) = failed.first() {
+                        failures.push(SimulationFailure {
+                            activity: input.label,
+                            slope_deg: *slope,
+                            failed_frames: failed.len(),
+                            frames: sim.frames.len(),
+                            message: format!(
+                                "first at frame {} ({:.2} s): {} after {} iterations, largest \
+                                 residual {:.3e} in {}",
+                                f.frame,
+                                f.time_s,
+                                f.outcome,
+                                f.iterations,
+                                f.worst_residual,
+                                f.worst_dof.name()
+                            ),
+                        });
+                    }
+                    frames += sim.frames.len();
+                    let s = series(&sim, bundles, &SlopeTransform::k5r(*slope));
+                    if let Ok(x) = &s {
+                        iterations += x.iterations;
+                    }
+                    s
+                }
+                Err(e) => {
+                    failures.push(SimulationFailure {
+                        activity: input.label,
+                        slope_deg: *slope,
+                        failed_frames: input.trial.len(),
+                        frames: input.trial.len(),
+                        message: e.to_string(),
+                    });
+                    Err(e.to_string())
+                }
+            };
+            per_slope.push(entry);
+        }
+        activities.push(ActivityResults {
+            label: input.label,
+            time_s: input.trial.time_s().to_vec(),
+            per_slope,
+        });
+    }
+    Ok(Batch {
+        slopes_deg: slopes_deg.to_vec(),
+        activities,
+        failures,
+        wall_seconds,
+        frames,
+        iterations,
+    })
+}
