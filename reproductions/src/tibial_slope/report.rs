@@ -36,6 +36,23 @@ fn ends(c: &Computed, activity: &str, output: &str) -> Option<(f64, f64)> {
     Some((rows.first()?.values[i], rows.last()?.values[i]))
 }
 
+/// `output` of `activity` at the slopes `slopes`, formatted `a / b / c`.
+fn at_slopes(c: &Computed, activity: &str, output: &str, slopes: &[f64]) -> String {
+    let Some(i) = OUTPUTS.iter().position(|o| *o == output) else {
+        return "-".into();
+    };
+    slopes
+        .iter()
+        .map(|s| {
+            c.sweep
+                .iter()
+                .find(|r| r.activity == activity && r.slope_deg == *s)
+                .map_or("-".into(), |r| format!("{:.1}", r.values[i]))
+        })
+        .collect::<Vec<_>>()
+        .join(" / ")
+}
+
 fn verdict(shown: Option<bool>) -> &'static str {
     match shown {
         Some(true) => "shown",
@@ -126,13 +143,28 @@ pub(crate) fn render(
         verdict(both(&acts, |a| bone_rs(a).map(|v| v <= -STRONG)))
     );
     // 2. CoPs posterior.
+    let marks: Vec<f64> = [
+        b.slopes_deg.first().copied(),
+        Some(BASELINE_SLOPE_DEG).filter(|s| b.slopes_deg.contains(s)),
+        b.slopes_deg.last().copied(),
+    ]
+    .into_iter()
+    .flatten()
+    .collect();
+    let marks_txt = marks
+        .iter()
+        .map(|s| format!("{s}"))
+        .collect::<Vec<_>>()
+        .join(" / ");
     let ours2: Vec<String> = acts
         .iter()
         .map(|a| {
             format!(
-                "{a}: medial r_s {}, lateral r_s {}",
+                "{a}: medial r_s {} (mean {} mm at {marks_txt} deg), lateral r_s {} ({} mm)",
                 fmt_rs(rs(c, a, "cop_medial_ap_mean_mm")),
-                fmt_rs(rs(c, a, "cop_lateral_ap_mean_mm"))
+                at_slopes(c, a, "cop_medial_ap_mean_mm", &marks),
+                fmt_rs(rs(c, a, "cop_lateral_ap_mean_mm")),
+                at_slopes(c, a, "cop_lateral_ap_mean_mm", &marks)
             )
         })
         .collect();
@@ -260,8 +292,9 @@ pub(crate) fn render(
          where the paper quotes 0.90-1.00); \"nearly unchanged\" means a change below {:.0} % \
          over the sweep. Signs: AP is the femoral origin relative to the tibial component, + \
          anterior; loads are those of the femur on the tibial component in its frame (axial \
-         force negative in compression, so row 5 correlates the peak's magnitude); peaks are the \
-         values of largest magnitude, IE the peak internal rotation. The paper's sign conventions \
+         force negative in compression, so row 5 correlates the peak's magnitude); peaks of the loads \
+         are taken in the direction of the baseline model's peak (`tables.rs`), IE is the peak \
+         internal rotation. The paper's sign conventions \
          for forces and moments may differ from ours, so rows 3 and 6 compare the strength \
          |r_s|, and our signs are in `spearman.csv`. Ligament tensions are means over the used \
          frames at the smallest and the largest slope. Rows 1a and 1b differ in frame only: \

@@ -10,15 +10,22 @@
 //! | `ap_mean_mm` | mean of `ap_mm` (femoral origin relative to the tibial component, + anterior) |
 //! | `ap_peak_posterior_mm` | minimum of `ap_mm` (the most posterior position) |
 //! | `cop_medial_ap_mean_mm`, `cop_lateral_ap_mean_mm` | mean AP of each compartment's CoP (frames with contact there) |
-//! | `force_ap_peak_N`, `force_si_peak_N` | the contact force's value of largest magnitude (signed; `force_si` is negative in compression) |
-//! | `moment_fe_peak_Nm`, `moment_aa_peak_Nm`, `moment_ie_peak_Nm` | the contact moment's value of largest magnitude (signed) |
+//! | `force_ap_peak_N`, `force_si_peak_N` | the contact force's peak in the direction of the baseline model's peak (signed; `force_si` is negative in compression) |
+//! | `moment_fe_peak_Nm`, `moment_aa_peak_Nm`, `moment_ie_peak_Nm` | the contact moment's peak in the direction of the baseline model's peak (signed) |
 //! | `ie_peak_deg` | maximum of `ie_deg` (peak internal rotation, + internal) |
+//!
+//! "In the direction of the baseline model's peak": the baseline model's (slope 7 deg, else the
+//! slope nearest to it) value of largest magnitude fixes the direction (maximum if positive,
+//! minimum if negative) and every model of the activity reports its extreme in that direction
+//! (our choice: a load with positive and negative peaks of similar size would otherwise switch
+//! between them from one slope to the next, which says nothing about the slope).
 
 use std::path::{Path, PathBuf};
 
 use arthro::metrics::spearman;
 
 use super::run::{Batch, Series};
+use super::transform::BASELINE_SLOPE_DEG;
 use crate::Error;
 
 /// The header of `sweep.csv` (issue 8).
@@ -94,18 +101,51 @@ fn pick<'a>(x: &'a [f64], used: &'a [usize]) -> impl Iterator<Item = f64> + 'a {
     used.iter().map(move |&k| x[k]).filter(|v| v.is_finite())
 }
 
-/// The ten outputs of one simulation over the frames `used`.
-pub(crate) fn outputs(s: &Series, used: &[usize]) -> [f64; 10] {
+/// The extreme of `v` in direction `dir` (maximum for `dir > 0`, minimum otherwise).
+fn extreme(v: impl Iterator<Item = f64>, dir: f64) -> f64 {
+    if dir > 0.0 {
+        v.fold(f64::NEG_INFINITY, f64::max)
+    } else {
+        v.fold(f64::INFINITY, f64::min)
+    }
+}
+
+/// The five signed load series of `s` (AP and axial force, FE, AA, IE moment).
+fn loads(s: &Series) -> [&[f64]; 5] {
+    [
+        &s.force_ap_n,
+        &s.force_si_n,
+        &s.moment_fe_nm,
+        &s.moment_aa_nm,
+        &s.moment_ie_nm,
+    ]
+}
+
+/// The peak directions (+1 maximum, -1 minimum) of the five loads: the signs of the baseline
+/// series' values of largest magnitude.
+pub(crate) fn peak_directions(baseline: &Series, used: &[usize]) -> [f64; 5] {
+    loads(baseline).map(|x| {
+        if signed_extreme(pick(x, used)) >= 0.0 {
+            1.0
+        } else {
+            -1.0
+        }
+    })
+}
+
+/// The ten outputs of one simulation over the frames `used`, the loads' peaks in `dirs`.
+pub(crate) fn outputs(s: &Series, used: &[usize], dirs: &[f64; 5]) -> [f64; 10] {
+    let l = loads(s);
     [
         mean(pick(&s.ap_mm, used)),
         pick(&s.ap_mm, used).fold(f64::INFINITY, f64::min),
         mean(pick(&s.cop_medial_ap_mm, used)),
         mean(pick(&s.cop_lateral_ap_mm, used)),
-        signed_extreme(pick(&s.force_ap_n, used)),
-        signed_extreme(pick(&s.force_si_n, used)),
-        signed_extreme(pick(&s.moment_fe_nm, used)),
-        signed_extreme(pick(&s.moment_aa_nm, used)),
-        signed_extreme(pick(&s.moment_ie_nm, used)),
+        extreme(pick(l[0], used), dirs[0]),
+        extreme(pick(l[1], used), dirs[1]),
+        extreme(pick(l[2], used), dirs[2]),
+        extreme(pick(l[3], used), dirs[3]),
+        extreme(pick(l[4], used), dirs[4]),
         pick(&s.ie_deg, used).fold(f64::NEG_INFINITY, f64::max),
     ]
 }
@@ -132,6 +172,17 @@ pub(crate) fn compute(batch: &Batch) -> Computed {
     for a in &batch.activities {
         let mut bone_mean = Vec::new();
         let used = common_frames(&a.per_slope, a.time_s.len());
+        // The baseline model (or the one nearest to it that ran) fixes the peak directions.
+        let base = batch
+            .slopes_deg
+            .iter()
+            .zip(&a.per_slope)
+            .filter_map(|(s, r)| r.as_ref().ok().map(|x| (s, x)))
+            .min_by(|x, y| {
+                let d = |s: &f64| (s - BASELINE_SLOPE_DEG).abs();
+                d(x.0).total_cmp(&d(y.0))
+            });
+        let dirs = base.map_or([1.0; 5], |(_, x)| peak_directions(x, &used));
         frames_used.push((a.label, used.len(), a.time_s.len()));
         let mut lig = Vec::new();
         let mut slopes = Vec::new();
@@ -139,7 +190,7 @@ pub(crate) fn compute(batch: &Batch) -> Computed {
         for (s, r) in batch.slopes_deg.iter().zip(&a.per_slope) {
             match r {
                 Ok(series) if !used.is_empty() => {
-                    let values = outputs(series, &used);
+                    let values = outputs(series, &used, &dirs);
                     sweep.push(SweepRow {
                         activity: a.label,
                         slope_deg: *s,
@@ -236,6 +287,26 @@ mod tests {
         assert_eq!(signed_extreme([3.0, -5.0, 4.0].into_iter()), -5.0);
         assert_eq!(signed_extreme([-1.0, 2.0].into_iter()), 2.0);
         assert!(signed_extreme(std::iter::empty()).is_nan());
+    }
+
+    #[test]
+    fn peaks_follow_the_direction_of_the_baseline_peak() {
+        let series = |ie: Vec<f64>| Series {
+            moment_ie_nm: ie,
+            force_ap_n: vec![0.0; 3],
+            force_si_n: vec![-1.0; 3],
+            moment_fe_nm: vec![0.0; 3],
+            moment_aa_nm: vec![0.0; 3],
+            ..Series::default()
+        };
+        // Baseline: peaks +6 and -5, so the direction is "maximum"; another model with +5.5
+        // and -6 reports +5.5, not -6.
+        let used = [0, 1, 2];
+        let dirs = peak_directions(&series(vec![6.0, -5.0, 0.0]), &used);
+        assert_eq!(dirs, [1.0, -1.0, 1.0, 1.0, 1.0]);
+        let other = series(vec![5.5, -6.0, 0.0]);
+        assert_eq!(extreme(pick(&other.moment_ie_nm, &used), dirs[4]), 5.5);
+        assert_eq!(extreme(pick(&other.force_si_n, &used), dirs[1]), -1.0);
     }
 
     #[test]
