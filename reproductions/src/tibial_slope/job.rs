@@ -64,6 +64,32 @@ fn pick(trials: &[TrialInput], stem: &str, activity: &str) -> Result<TrialInput,
         })
 }
 
+/// The synthetic K5R trials: the full data set in the datasets-synthetic cache if it is there
+/// and current (as the lc-dc-ldcs run leaves it; only read), else the two K5R trials alone,
+/// generated on first use into a `-k5r` sibling of the cache (seconds instead of minutes).
+fn synthetic_k5r() -> Result<PathBuf, Error> {
+    let cache = synth::generate::default_cache_dir();
+    let full = synth::Options::default();
+    let current = std::fs::read_to_string(cache.join(synth::generate::STAMP_FILE))
+        .is_ok_and(|s| s == full.stamp());
+    if current {
+        return Ok(cache);
+    }
+    let options = synth::Options {
+        only: Some(vec![
+            ("K5R", synth::Activity::LevelWalking),
+            ("K5R", synth::Activity::Squat),
+        ]),
+        ..synth::Options::default()
+    };
+    let name = cache
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "synthetic-data".into());
+    let dir = cache.with_file_name(format!("{name}-k5r"));
+    Ok(synth::ensure_dataset_with(&dir, &options)?)
+}
+
 impl Job {
     /// The trials of the study, filtered (6 Hz, the LDCS paper's processing, our choice for
     /// this study too) and, for a quick run, thinned.
@@ -76,8 +102,7 @@ impl Job {
                 (d.clone(), format!("trials from {}", d.display()))
             }
             None => {
-                let cache = synth::generate::default_cache_dir();
-                let dir = synth::ensure_dataset_with(&cache, &synth::Options::default())?;
+                let dir = synthetic_k5r()?;
                 let what = format!(
                     "datasets-synthetic measured trials of the synthetic K5R (seed {}, nominal error \
                      model), cached in {}",
