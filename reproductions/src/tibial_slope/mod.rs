@@ -6,7 +6,9 @@
 //! and squat loads taken in the tibial bone frame ([`model`]), the tibial component rotated
 //! about the medio-lateral axis from -5 to 19 deg in 2 deg steps ([`transform`]), 13 models per
 //! activity run in parallel ([`arthro::scenarios::simulate_batch`]). Outputs: `sweep.csv`,
-//! `spearman.csv` ([`tables`]), three SVG figures and `report.md`.
+//! `spearman.csv` and `bone_frame.csv` ([`tables`]), the SVG figures `figure4_kinematics_cop`,
+//! `figure5_contact_forces`, `figure7_contact_moments` and `sweep_summary`, and `report.md`
+//! (each finding of the paper beside ours).
 //!
 //! Muscles, the patella and the patellofemoral joint are not modelled: the paper's findings on
 //! the quadriceps, the patellofemoral contact and the patellar tendon cannot be tested here.
