@@ -5,11 +5,14 @@
 //! # Sources
 //!
 //! Attachments and stiffnesses are those of the COMAK `lenhart2015` model (Lenhart et al.
-//! 2015; stiffnesses after Smith et al. 2016), copied with their provenance into
+//! 2015, the model file of opensim-jam), copied with their provenance into
 //! `reproductions/data/lenhart2015_ligaments.csv`; transition strain 0.06 (the
-//! `Blankevoort1991Ligament` default, which that model uses). Slack lengths: 2 % strain at full
-//! extension (papers.md C), set once in the bone frame and kept for every slope, since the slope
-//! is a change of the implant, not of the soft tissue.
+//! `Blankevoort1991Ligament` default, which that model uses). papers.md C names Smith et al.
+//! 2016 for the stiffnesses and reference strains; we could not find that paper's table in the
+//! sources we searched, so the stiffnesses are the model file's and every bundle gets the
+//! papers.md C strain. Slack lengths: 2 % strain at full extension (papers.md C), set once in the
+//! bone frame and kept for every slope, since the slope is a change of the implant, not of the
+//! soft tissue (our reading).
 //!
 //! # Placement (our choices)
 //!

@@ -315,8 +315,10 @@ pub(crate) fn render(
         "- Ligaments: {} straight Blankevoort 1991 bundles of the COMAK lenhart2015 model \
          (`reproductions/data/lenhart2015_ligaments.csv`, with provenance): {}; transition \
          strain {TRANSITION_STRAIN}; slack lengths for {:.0} % strain at full extension on the \
-         baseline component, kept for every slope. Placement on the implant and the ITB's \
-         knee-crossing segment: our choices, documented in `tibial_slope/ligaments.rs`.",
+         baseline component, kept for every slope (our reading). Stiffnesses are the model \
+         file's: the Smith 2016 table that papers.md C cites was not available to us. Placement \
+         on the implant and the ITB's knee-crossing segment: our choices, documented in \
+         `tibial_slope/ligaments.rs`.",
         bundles.len(),
         LIGAMENTS
             .iter()
