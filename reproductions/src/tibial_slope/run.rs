@@ -208,8 +208,16 @@ pub(crate) fn simulate(
                     }
                     frames += sim.frames.len();
                     let s = series(&sim, bundles, &SlopeTransform::k5r(*slope));
-                    if let Ok(x) = &s {
-                        iterations += x.iterations;
+                    match &s {
+                        Ok(x) => iterations += x.iterations,
+                        // Never silently dropped: an unreadable output counts as a failure.
+                        Err(e) => failures.push(SimulationFailure {
+                            activity: input.label,
+                            slope_deg: *slope,
+                            failed_frames: sim.frames.len(),
+                            frames: sim.frames.len(),
+                            message: e.clone(),
+                        }),
                     }
                     s
                 }
