@@ -49,16 +49,10 @@ fn quick_run_writes_every_output_and_the_papers_directions_hold() {
         .unwrap();
     let stdout = String::from_utf8_lossy(&run.stdout);
     let stderr = String::from_utf8_lossy(&run.stderr);
-    // A run whose simulations all converge exits 0; one with failed frames (the solver stalls
-    // the lead is fixing) exits 1 and lists them. Anything else (bad input, a crash) is a bug.
-    match run.status.code() {
-        Some(0) => assert!(!stderr.contains("failed:"), "{stderr}"),
-        Some(1) => assert!(
-            stderr.contains("simulation(s) failed:"),
-            "{stdout}\n{stderr}"
-        ),
-        other => panic!("exit {other:?}\n{stdout}\n{stderr}"),
-    }
+    // Every simulation converges (since the solver fixes of issue 5), so the run exits 0 and
+    // lists no failures.
+    assert_eq!(run.status.code(), Some(0), "{stdout}\n{stderr}");
+    assert!(!stderr.contains("failed:"), "{stderr}");
     eprintln!("{stdout}{stderr}");
 
     let expected_rows = [

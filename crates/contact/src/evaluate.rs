@@ -84,6 +84,9 @@ pub(crate) struct CacheEntry {
     pub margin: f64,
     /// The centroid in the femoral frame when the certificate was made (mm).
     pub anchor: Vector3<f64>,
+    /// The distance `D` from `anchor` to the femoral surface (mm), capped at `4 w`; 0 when
+    /// unknown.
+    pub distance: f64,
 }
 
 impl CacheEntry {
@@ -91,6 +94,7 @@ impl CacheEntry {
         hint: NO_TRIANGLE,
         margin: 0.0,
         anchor: Vector3::new(0.0, 0.0, 0.0),
+        distance: 0.0,
     };
 }
 
@@ -378,13 +382,23 @@ impl<L: PressureLaw> ContactModel<L> {
         }
         let n = f.rot_t * self.layer.normals[i];
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
-            // No surface on the segment: certify how far the surface is, up to 4 w.
-            let d = self.surface.distance_capped(&c, 4.0 * w);
-            *memory = CacheEntry {
-                hint: NO_TRIANGLE,
-                margin: (d - w).max(0.0),
-                anchor: c,
-            };
+            // No surface on the segment: certify how far the surface is, up to 4 w. A near miss
+            // (the surface within w of the centroid) gives no certificate; while the distance
+            // bound D_a + |c - a| of the last near miss stays within w, a new distance query
+            // could not give one either, and is skipped.
+            let near_miss = memory.hint == NO_TRIANGLE
+                && memory.margin == 0.0
+                && memory.distance > 0.0
+                && memory.distance + (c - memory.anchor).norm() <= w;
+            if !near_miss {
+                let d = self.surface.distance_capped(&c, 4.0 * w);
+                *memory = CacheEntry {
+                    hint: NO_TRIANGLE,
+                    margin: (d - w).max(0.0),
+                    anchor: c,
+                    distance: d,
+                };
+            }
             return ElementState::NONE;
         };
         memory.hint = hit.triangle;
