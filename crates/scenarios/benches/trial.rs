@@ -5,6 +5,9 @@
 //! `/work/shared/data/implants/cams-innex/` is present, on the CAMS-Knee Innex FIXUC surfaces
 //! (metres, uniform 6 mm layer).
 //!
+//! Also one frame alone: frame 51 solved by `solve_frame` from the driver's converged frame 50,
+//! with a warm contact cache (the cost of one frame in a trial).
+//!
 //! `cargo bench -p arthro-scenarios --bench trial`; frames per second = 101 / time.
 
 use std::path::Path;
@@ -13,7 +16,9 @@ use arthro_contact::FreglyLaw;
 use arthro_data::{CanonicalChannel as C, Trial};
 use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
 use arthro_geometry::{JointCoordinates, LengthUnit, StlOptions, read_stl};
-use arthro_scenarios::{DriverOptions, JointModel, Preset, simulate_trial};
+use arthro_scenarios::{
+    DriverOptions, JointModel, Preset, frame_targets, simulate_trial, solve_frame,
+};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 
@@ -70,6 +75,31 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
             f.worst_dof.name()
         );
     }
+    let kin = |k: usize| {
+        let v = |c: C| sim.output.canonical(c).expect("kinematics")[k];
+        JointCoordinates::from_degrees_mm(
+            v(C::Fe),
+            v(C::Aa),
+            v(C::Ie),
+            v(C::Ml),
+            v(C::Ap),
+            v(C::Si),
+        )
+    };
+    let (q50, targets) = (kin(50), frame_targets(&t).expect("targets"));
+    let scenario = Preset::Lc.scenario(&targets[51]);
+    let mut forces = model.force_model();
+    let warm = solve_frame(&mut forces, &scenario, &q50, &opts.solver).expect("frame 51");
+    println!(
+        "{name}: frame 51 alone {} in {} iterations",
+        warm.status, warm.iterations
+    );
+    c.bench_function(&format!("lc frame 51 from frame 50, {name}"), |b| {
+        b.iter(|| {
+            let sol = solve_frame(&mut forces, &scenario, &q50, &opts.solver).expect("frame 51");
+            black_box(sol.iterations)
+        })
+    });
     let mut group = c.benchmark_group("trial");
     group.sample_size(10);
     group.bench_function(format!("lc 101 frames, {name}"), |b| {
