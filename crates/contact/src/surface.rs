@@ -39,6 +39,8 @@ pub struct FemoralSurface {
     mesh: ParryMesh,
     ring_offsets: Vec<u32>,
     ring: Vec<u32>,
+    /// Per triangle, the triangle across each edge (`[a b]`, `[b c]`, `[c a]`), or `NO_TRIANGLE`.
+    edge_neighbours: Vec<[u32; 3]>,
     lo: Point3<f64>,
     hi: Point3<f64>,
 }
@@ -79,12 +81,14 @@ impl FemoralSurface {
         let vertices: Vec<GVec> = mesh.vertices().iter().map(|p| g(&p.coords)).collect();
         let triangles = mesh.triangles().to_vec();
         let (ring_offsets, ring) = vertex_rings(vertices.len(), &triangles);
+        let edge_neighbours = edge_neighbours(&triangles);
         let parry = ParryMesh::new(vertices, triangles)
             .map_err(|e| ContactError::InvalidMesh(format!("femoral mesh: {e:?}")))?;
         Ok(Self {
             mesh: parry,
             ring_offsets,
             ring,
+            edge_neighbours,
             lo,
             hi,
         })
@@ -107,7 +111,8 @@ impl FemoralSurface {
 
     /// Memory held by the mesh, its BVH and the neighbour lists (bytes).
     pub fn memory_bytes(&self) -> usize {
-        self.mesh.total_memory_size() + 4 * (self.ring_offsets.len() + self.ring.len())
+        self.mesh.total_memory_size()
+            + 4 * (self.ring_offsets.len() + self.ring.len() + 3 * self.edge_neighbours.len())
     }
 
     /// The triangles sharing a vertex with triangle `t` (excluding `t`).
@@ -125,6 +130,48 @@ impl FemoralSurface {
             triangle: t,
             normal: na(hit.normal),
         })
+    }
+
+    /// The triangle whose plane the ray meets inside it, found by walking from `start` across
+    /// the edge opposite the most negative barycentric coordinate (Moller-Trumbore), at most
+    /// `MAX_WALK` steps; `None` when the walk leaves the mesh, meets a triangle edge-on, or runs
+    /// out of steps. It only chooses which triangle to test: the hit itself comes from parry's
+    /// ray-triangle test ([`Self::cast_triangle`]). Written here because parry's BVH has no
+    /// walk from a known triangle, and from the last hit the walk costs a few barycentric
+    /// evaluations where the ring search costs a dozen full ray-triangle tests.
+    fn walk(&self, start: u32, ray: &Ray) -> Option<u32> {
+        const MAX_WALK: usize = 8;
+        let mut t = start;
+        for _ in 0..MAX_WALK {
+            let tri = self.mesh.triangle(t);
+            let (e1, e2) = (tri.b - tri.a, tri.c - tri.a);
+            let p = ray.dir.cross(e2);
+            let det = e1.dot(p);
+            if det.abs() <= 1e-12 * e1.length() * e2.length() * ray.dir.length() {
+                return None;
+            }
+            let s = ray.origin - tri.a;
+            let u = s.dot(p) / det;
+            let v = ray.dir.dot(s.cross(e1)) / det;
+            let w = 1.0 - u - v;
+            // Coordinates of a, b, c are w, u, v; the edge opposite a is [b c] (index 1), the
+            // one opposite b is [c a] (2), the one opposite c is [a b] (0).
+            let (_, edge) =
+                [(w, 1), (u, 2), (v, 0)]
+                    .into_iter()
+                    .fold(
+                        (0.0, usize::MAX),
+                        |acc, (x, e)| if x < acc.0 { (x, e) } else { acc },
+                    );
+            if edge == usize::MAX {
+                return Some(t);
+            }
+            t = self.edge_neighbours[t as usize][edge];
+            if t == NO_TRIANGLE {
+                return None;
+            }
+        }
+        None
     }
 
     /// The distance (mm) from `point` (femoral frame) to the surface, or `max` if the surface
@@ -151,7 +198,9 @@ impl FemoralSurface {
     ) -> Option<SurfaceHit> {
         let ray = Ray::new(g(origin), g(dir));
         if hint != NO_TRIANGLE && (hint as usize) < self.len() {
-            if let Some(hit) = self.cast_triangle(hint, &ray, max_toi) {
+            if let Some(t) = self.walk(hint, &ray)
+                && let Some(hit) = self.cast_triangle(t, &ray, max_toi)
+            {
                 return Some(hit);
             }
             let mut best: Option<SurfaceHit> = None;
@@ -206,4 +255,33 @@ fn vertex_rings(n_vertices: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32
         offsets.push(ring.len() as u32);
     }
     (offsets, ring)
+}
+
+/// Per triangle, the triangle across each of its edges `[a b]`, `[b c]`, `[c a]`, or
+/// `NO_TRIANGLE` on the boundary (or where more than two triangles share the edge).
+fn edge_neighbours(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
+    let mut by_edge: foldhash::HashMap<(u32, u32), Vec<u32>> = foldhash::HashMap::default();
+    for (t, tri) in triangles.iter().enumerate() {
+        for e in 0..3 {
+            let (a, b) = (tri[e], tri[(e + 1) % 3]);
+            by_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(t as u32);
+        }
+    }
+    triangles
+        .iter()
+        .enumerate()
+        .map(|(t, tri)| {
+            std::array::from_fn(|e| {
+                let (a, b) = (tri[e], tri[(e + 1) % 3]);
+                match by_edge[&(a.min(b), a.max(b))].as_slice() {
+                    [x, y] if *x as usize == t => *y,
+                    [x, y] if *y as usize == t => *x,
+                    _ => NO_TRIANGLE,
+                }
+            })
+        })
+        .collect()
 }
