@@ -285,3 +285,54 @@ fn edge_neighbours(triangles: &[[u32; 3]]) -> Vec<[u32; 3]> {
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro_geometry::PlanePatch;
+    use arthro_geometry::primitives::plane_patch;
+
+    #[test]
+    fn edge_neighbours_of_two_triangles_sharing_an_edge() {
+        // A unit square split along [1 2]: each triangle sees the other across that edge only.
+        let n = edge_neighbours(&[[0, 1, 2], [2, 1, 3]]);
+        assert_eq!(n[0], [NO_TRIANGLE, 1, NO_TRIANGLE]);
+        assert_eq!(n[1], [0, NO_TRIANGLE, NO_TRIANGLE]);
+    }
+
+    #[test]
+    fn the_walk_finds_the_triangle_the_bvh_finds() {
+        // A 20 mm square patch of 0.5 mm elements in z = 0; vertical rays at scattered points,
+        // each walk started from triangle 0 (up to MAX_WALK edges away) or from the BVH's own
+        // answer. The BVH's triangle is the reference: the walk must agree wherever it succeeds,
+        // and from the right triangle it must succeed.
+        let patch = plane_patch(
+            &PlanePatch {
+                centre: Point3::origin(),
+                normal: Vector3::z(),
+                half_extents: [10.0, 10.0],
+            },
+            0.5,
+        )
+        .unwrap();
+        let s = FemoralSurface::new(&patch).unwrap();
+        let first = s.mesh.triangle(0);
+        let c0 = (first.a + first.b + first.c) / 3.0;
+        for k in 0..50 {
+            let (x, y) = (c0.x + 0.037 * k as f64, c0.y + 0.029 * k as f64);
+            let ray = Ray::new(g(&Vector3::new(x, y, -1.0)), g(&Vector3::z()));
+            let reference = s
+                .mesh
+                .cast_local_ray_and_get_normal(&ray, 2.0, false)
+                .unwrap();
+            let t = reference.subshape;
+            assert_eq!(s.walk(t, &ray), Some(t), "ray {k} from its own triangle");
+            if let Some(w) = s.walk(0, &ray) {
+                assert_eq!(w, t, "ray {k} walked from triangle 0");
+            }
+        }
+        // A ray beside the patch walks off its boundary.
+        let outside = Ray::new(g(&Vector3::new(11.0, 0.0, -1.0)), g(&Vector3::z()));
+        assert_eq!(s.walk(0, &outside), None);
+    }
+}
