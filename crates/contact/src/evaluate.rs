@@ -64,7 +64,9 @@ impl Default for ContactOptions {
 ///   distance `D` from `a` to the femoral surface (capped at `4 w`). The distance to a surface
 ///   changes by at most the distance moved, and every point of an element's search segment lies
 ///   within `w` of its centroid `c`; so while `|c - a| < D - w` (femoral frame) the segment
-///   cannot reach the surface and the cast is skipped. This is exact, not a heuristic.
+///   cannot reach the surface and the cast is skipped. This is exact, not a heuristic. A new
+///   distance query (and certificate) is made only after the element has moved w / 2 from the
+///   last one's anchor: near `D = w` queries would give no or short-lived certificates.
 ///
 /// A fresh cache (or [`ContactCache::clear`]) gives the same contact as a warm one wherever the
 /// femoral surface crosses each element's search segment once (true of articular surfaces within
@@ -382,15 +384,16 @@ impl<L: PressureLaw> ContactModel<L> {
         }
         let n = f.rot_t * self.layer.normals[i];
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
-            // No surface on the segment: certify how far the surface is, up to 4 w. A near miss
-            // (the surface within w of the centroid) gives no certificate; while the distance
-            // bound D_a + |c - a| of the last near miss stays within w, a new distance query
-            // could not give one either, and is skipped.
-            let near_miss = memory.hint == NO_TRIANGLE
-                && memory.margin == 0.0
+            // No surface on the segment: certify how far the surface is, up to 4 w (margin
+            // D - w, none for a near miss with D <= w). An element that missed before and has
+            // moved less than w / 2 since its last distance query keeps that query's entry
+            // instead of a new one: near the threshold D = w a new query would give no or a
+            // short-lived certificate, and repeating it every evaluation costs more than the
+            // casts it saves. This only decides when certificates are made; each one is exact.
+            let recent = memory.hint == NO_TRIANGLE
                 && memory.distance > 0.0
-                && memory.distance + (c - memory.anchor).norm() <= w;
-            if !near_miss {
+                && (c - memory.anchor).norm_squared() < 0.25 * w * w;
+            if !recent {
                 let d = self.surface.distance_capped(&c, 4.0 * w);
                 *memory = CacheEntry {
                     hint: NO_TRIANGLE,

@@ -30,6 +30,8 @@ use crate::solver::{ContactState, JointForceModel, ModelResponse};
 pub struct ContactJointModel<'m, L> {
     model: &'m ContactModel<L>,
     cache: ContactCache,
+    /// The last evaluation's pose and full result, for [`ContactJointModel::contact_at`].
+    last: Option<(JointCoordinates, ContactResult)>,
 }
 
 impl<'m, L: PressureLaw> ContactJointModel<'m, L> {
@@ -38,6 +40,7 @@ impl<'m, L: PressureLaw> ContactJointModel<'m, L> {
         Self {
             model,
             cache: model.new_cache(),
+            last: None,
         }
     }
 
@@ -47,7 +50,14 @@ impl<'m, L: PressureLaw> ContactJointModel<'m, L> {
     }
 
     /// The full contact result at `q` (forces, CoPs, areas, pressures) for reporting a frame.
+    /// When `q` is exactly the pose of the last [`JointForceModel::evaluate`] (a solver's last
+    /// iterate), that evaluation's result is returned instead of a new contact pass.
     pub fn contact_at(&mut self, q: &JointCoordinates) -> Result<ContactResult, ScenarioError> {
+        if let Some((at, result)) = self.last.take()
+            && at == *q
+        {
+            return Ok(result);
+        }
         self.model
             .evaluate(&q.to_pose(), &mut self.cache)
             .map_err(|e| model_error(q, &e))
@@ -90,15 +100,18 @@ impl<L: PressureLaw> JointForceModel for ContactJointModel<'_, L> {
                 d[(i, j)] -= g[i];
             }
         }
+        let contact = if result.total.active_elements > 0 {
+            ContactState::InContact
+        } else {
+            ContactState::NoContact
+        };
+        let energy = Some(result.energy);
+        self.last = Some((*q, result));
         Ok(ModelResponse {
             generalized_force,
             derivative: d,
-            energy: Some(result.energy),
-            contact: if result.total.active_elements > 0 {
-                ContactState::InContact
-            } else {
-                ContactState::NoContact
-            },
+            energy,
+            contact,
         })
     }
 }
