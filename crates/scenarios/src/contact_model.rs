@@ -115,3 +115,36 @@ impl<L: PressureLaw> JointForceModel for ContactJointModel<'_, L> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro_contact::FreglyLaw;
+    use arthro_geometry::{Implant, ImplantParams};
+
+    #[test]
+    fn contact_at_the_last_evaluated_pose_is_that_evaluation() {
+        // The reused result must equal a fresh contact pass at the same pose (the reference:
+        // ContactModel::evaluate with its own fresh cache), and another pose must not reuse it.
+        let implant =
+            Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0)).unwrap();
+        let joint = crate::JointModel::from_implant(&implant, FreglyLaw::default()).unwrap();
+        let model = joint.contact();
+        let mut q = implant.nominal_coordinates();
+        q.si -= 0.05;
+        let fresh = |q: &JointCoordinates| {
+            model
+                .evaluate(&q.to_pose(), &mut model.new_cache())
+                .unwrap()
+        };
+        let mut cm = ContactJointModel::new(model);
+        cm.evaluate(&q).unwrap();
+        assert_eq!(cm.contact_at(&q).unwrap(), fresh(&q));
+        let mut other = q;
+        other.si -= 0.01;
+        cm.evaluate(&q).unwrap();
+        let r = cm.contact_at(&other).unwrap();
+        assert_eq!(r, fresh(&other));
+        assert!(r.total.axial_force() > fresh(&q).total.axial_force());
+    }
+}
