@@ -29,9 +29,13 @@
 //! about the fixed x, y, z axes, applied in that order; nalgebra's `from_euler_angles`).
 //! The tibial implant frame is that of arthro (right knee): +x lateral, +y anterior,
 //! +z superior; at zero joint coordinates the femoral frame coincides with it.
-//! `reproductions/implants/cams-innex.toml` is the manifest for the CAMS-Knee Innex FIXUC
-//! surfaces; copy it as `implant.toml` next to the two STL files renamed `femur.stl` and
-//! `insert.stl`.
+//!
+//! Instead of a directory, `--implant` also takes the manifest file itself (a path ending in
+//! `.toml`); its optional keys `femur_stl` and `insert_stl` then name the two STL files,
+//! relative to the manifest's directory (default `femur.stl` and `insert.stl` there).
+//! `reproductions/implants/cams-innex.toml` is such a manifest for the CAMS-Knee Innex FIXUC
+//! surfaces in `../shared/data/implants/cams-innex/` (beside the checkout):
+//! `--implant reproductions/implants/cams-innex.toml`.
 
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
@@ -51,7 +55,8 @@ use crate::Error;
 pub enum ImplantSource {
     /// The parametric ultra-congruent preset of arthro-geometry (`ultra-congruent`).
     UltraCongruent,
-    /// A directory with `femur.stl`, `insert.stl` and `implant.toml`.
+    /// A directory with `femur.stl`, `insert.stl` and `implant.toml`, or a manifest file
+    /// (`.toml`) naming its STL files.
     Dir(PathBuf),
 }
 
@@ -110,6 +115,12 @@ pub struct Manifest {
     /// Placement of `insert.stl` in the tibial implant frame.
     #[serde(default)]
     pub insert: Placement,
+    /// The femoral STL, relative to the manifest's directory (default `femur.stl`).
+    #[serde(default)]
+    pub femur_stl: Option<PathBuf>,
+    /// The insert STL, relative to the manifest's directory (default `insert.stl`).
+    #[serde(default)]
+    pub insert_stl: Option<PathBuf>,
 }
 
 impl Manifest {
@@ -236,18 +247,26 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
             );
             Ok(LoadedImplant { model, description })
         }
-        ImplantSource::Dir(dir) => {
-            let manifest = Manifest::read(&dir.join("implant.toml"))?;
+        ImplantSource::Dir(path) => {
+            let (manifest_path, dir) = if path.extension().is_some_and(|e| e == "toml") {
+                let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
+                (path.clone(), dir)
+            } else {
+                (path.join("implant.toml"), path.clone())
+            };
+            let manifest = Manifest::read(&manifest_path)?;
             let unit = manifest.length_unit().map_err(|message| Error::Manifest {
-                path: dir.join("implant.toml"),
+                path: manifest_path.clone(),
                 message,
             })?;
-            let read = |name: &str, placement: &Placement| -> Result<TriMesh, Error> {
+            let read = |name: &Path, placement: &Placement| -> Result<TriMesh, Error> {
                 let (mesh, _) = read_stl(dir.join(name), &StlOptions::new(unit))?;
                 Ok(mesh.transformed(&placement.pose()))
             };
-            let femur = read("femur.stl", &manifest.femur)?;
-            let insert = read("insert.stl", &manifest.insert)?;
+            let femur_stl = manifest.femur_stl.clone().unwrap_or("femur.stl".into());
+            let insert_stl = manifest.insert_stl.clone().unwrap_or("insert.stl".into());
+            let femur = read(&femur_stl, &manifest.femur)?;
+            let insert = read(&insert_stl, &manifest.insert)?;
             let mut layer =
                 InsertLayer::new(&insert, Thickness::Uniform(manifest.insert_thickness_mm))?;
             layer.orient_toward(&Vector3::z());
@@ -255,8 +274,8 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
                 ContactModel::new(layer, FemoralSurface::new(&femur)?, FreglyLaw::default())
                     .with_options(serial)?;
             let description = format!(
-                "STL surfaces from {} ({} femoral, {} insert triangles, uniform {} mm layer)",
-                dir.display(),
+                "STL surfaces of {} ({} femoral, {} insert triangles, uniform {} mm layer)",
+                manifest_path.display(),
                 femur.len(),
                 insert.len(),
                 manifest.insert_thickness_mm
@@ -283,6 +302,25 @@ mod tests {
         let m = Manifest::parse(text).unwrap();
         assert_eq!(m.unit, "m");
         assert_eq!(m.femur.translation_mm, [0.0, -8.0, -15.0]);
+    }
+
+    #[test]
+    fn the_cams_innex_manifest_loads_the_shared_surfaces() {
+        // Skipped without ../shared. Reference: the triangle counts in the binary STL headers of
+        // the two files (28 532 femoral, 8 374 insert triangles).
+        let manifest = Path::new(env!("CARGO_MANIFEST_DIR")).join("implants/cams-innex.toml");
+        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/data/implants");
+        if !shared.exists() {
+            eprintln!("skipped: no {}", shared.display());
+            return;
+        }
+        let sizes = ElementSizes {
+            femur_mm: 0.5,
+            insert_mm: 0.9,
+        };
+        let loaded = load(&ImplantSource::Dir(manifest), sizes).unwrap();
+        assert_eq!(loaded.model.surface().len(), 28_532);
+        assert_eq!(loaded.model.layer().len(), 8_374);
     }
 
     #[test]

@@ -33,8 +33,9 @@ struct LcDcLdcsArgs {
     /// Output directory.
     #[arg(long, default_value = "target/reproductions/lc-dc-ldcs")]
     out: PathBuf,
-    /// `ultra-congruent` (the parametric preset) or a directory with femur.stl, insert.stl
-    /// and implant.toml (see reproductions/implants/cams-innex.toml).
+    /// `ultra-congruent` (the parametric preset), a directory with femur.stl, insert.stl and
+    /// implant.toml, or a manifest .toml naming its STL files (the CAMS-Knee surfaces:
+    /// reproductions/implants/cams-innex.toml).
     #[arg(long, default_value = "ultra-congruent", value_parser = parse_implant)]
     implant: ImplantSource,
     /// Trials: DIR/measured/*.csv with DIR/true/*.csv (synthetic), or DIR/*.csv; default: the
