@@ -7,9 +7,8 @@ use arthro::geometry::{Dof, JointCoordinates};
 use arthro::scenarios::driver::channels;
 use arthro::scenarios::{
     Control, DriverOptions, FrameOutcome, FrameTargets, JointModel, Scenario, ScenarioBuilder,
-    ScenarioError, SimulatedTrial, SolverOptions, TrialJob, Wrench, simulate_batch,
+    ScenarioError, SimulatedTrial, TrialJob, Wrench, simulate_batch,
 };
-use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::Error;
 
@@ -298,18 +297,7 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
     }
 }
 
-/// The study's solver settings: residual tolerances 1e-2 N and 1 N*mm per radian, 200
-/// iterations. Copied from the LDCS reproduction (`lc_dc_ldcs::run::solver_options`, private
-/// there): the tolerances of datasets-synthetic's truth model, since the library default
-/// (1e-3 N, 1e-2 N*mm) stalls on the faceted energy of a meshed conforming contact.
-pub(crate) fn solver_options() -> SolverOptions {
-    SolverOptions {
-        max_iterations: 200,
-        force_tolerance: 1e-2,
-        moment_tolerance: 1.0,
-        ..SolverOptions::default()
-    }
-}
+pub(crate) use crate::study::solver_options;
 
 /// Runs `plans` on `trial` in parallel (arthro-scenarios' `simulate_batch`), in order.
 pub(crate) fn run_batch(
@@ -329,18 +317,7 @@ pub(crate) fn run_batch(
             scenario: p,
         })
         .collect();
-    let bar = if progress {
-        let b = ProgressBar::new(jobs.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{msg} [{elapsed_precise}] {bar:40} {pos}/{len} simulations",
-        ) {
-            b.set_style(style);
-        }
-        b.set_message(what.to_string());
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = crate::study::progress_bar(jobs.len(), what, progress);
     let options = DriverOptions {
         solver: solver_options(),
         start,

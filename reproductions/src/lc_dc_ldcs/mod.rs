@@ -20,7 +20,6 @@ use std::str::FromStr;
 use std::time::Instant;
 
 use arthro::scenarios::Preset;
-use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::Error;
@@ -180,18 +179,7 @@ pub(crate) fn simulate_all(
     let jobs: Vec<(usize, usize)> = (0..filtered.len())
         .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
         .collect();
-    let bar = if options.progress {
-        let b = ProgressBar::new(jobs.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "{msg} [{elapsed_precise}] {bar:40} {pos}/{len} simulations",
-        ) {
-            b.set_style(style);
-        }
-        b.set_message(what.to_string());
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = crate::study::progress_bar(jobs.len(), what, options.progress);
     let start = Instant::now();
     let done: Vec<(Result<run::Simulated, run::Failure>, f64)> = jobs
         .par_iter()

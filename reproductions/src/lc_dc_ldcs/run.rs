@@ -3,9 +3,9 @@
 
 use arthro::contact::FreglyLaw;
 use arthro::data::{CanonicalChannel, Trial};
-use arthro::scenarios::{
-    DriverOptions, JointModel, Preset, SimulatedTrial, SolverOptions, simulate_trial,
-};
+use arthro::scenarios::{DriverOptions, JointModel, Preset, SimulatedTrial, simulate_trial};
+
+use crate::study::solver_options;
 
 /// The per-frame outputs of one simulation (public units: deg, mm, N, N*m).
 #[derive(Debug, Clone, Default)]
@@ -29,19 +29,6 @@ pub(crate) struct Simulated {
 pub(crate) struct Failure {
     pub frame: usize,
     pub message: String,
-}
-
-/// The solver settings of the study: residual tolerances 1e-2 N and 1 N*mm per radian, 200
-/// iterations (the tolerances of datasets-synthetic's truth model, three orders of magnitude
-/// below the measured trials' load errors; the library default 1e-3 N / 1e-2 N*mm stalls on
-/// the faceted energy of a meshed conforming contact, as datasets-synthetic documents).
-pub(crate) fn solver_options() -> SolverOptions {
-    SolverOptions {
-        max_iterations: 200,
-        force_tolerance: 1e-2,
-        moment_tolerance: 1.0,
-        ..SolverOptions::default()
-    }
 }
 
 fn series(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, Failure> {

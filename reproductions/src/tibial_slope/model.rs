@@ -4,9 +4,7 @@
 use arthro::contact::{ContactModel, FreglyLaw};
 use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::JointCoordinates;
-use arthro::scenarios::{
-    Control, FrameTargets, JointModel, Scenario, ScenarioError, SolverOptions, Wrench,
-};
+use arthro::scenarios::{Control, FrameTargets, JointModel, Scenario, ScenarioError, Wrench};
 
 use super::ligaments::{Bundle, ligament};
 use super::transform::SlopeTransform;
@@ -46,17 +44,7 @@ pub fn scenario(_frame: usize, t: &FrameTargets) -> Result<Scenario, ScenarioErr
     ]))
 }
 
-/// The solver settings: residual tolerances 1e-2 N and 1 N*mm per radian, 200 iterations: the
-/// settings of the lc-dc-ldcs reproduction and of datasets-synthetic's truth model (the library
-/// default 1e-3 N stalls on the faceted energy of a meshed conforming contact).
-pub fn solver_options() -> SolverOptions {
-    SolverOptions {
-        max_iterations: 200,
-        force_tolerance: 1e-2,
-        moment_tolerance: 1.0,
-        ..SolverOptions::default()
-    }
-}
+pub use crate::study::solver_options;
 
 const LOADS: [CanonicalChannel; 6] = [
     CanonicalChannel::ForceMl,

@@ -8,7 +8,6 @@ use arthro::geometry::JointCoordinates;
 use arthro::scenarios::{
     DriverOptions, JointModel, ScenarioBuilder, SimulatedTrial, TrialJob, simulate_batch,
 };
-use indicatif::{ProgressBar, ProgressStyle};
 
 use super::ligaments::Bundle;
 use super::model::{joint_model, scenario, solver_options, start, trial_at_slope};
@@ -158,17 +157,7 @@ pub(crate) fn simulate(
         solver: solver_options(),
         start: Some(start(nominal, 0.0)),
     };
-    let bar = if progress {
-        let b = ProgressBar::new(jobs.len() as u64);
-        if let Ok(style) = ProgressStyle::with_template(
-            "tibial slope [{elapsed_precise}] {bar:40} {pos}/{len} simulations",
-        ) {
-            b.set_style(style);
-        }
-        b
-    } else {
-        ProgressBar::hidden()
-    };
+    let bar = crate::study::progress_bar(jobs.len(), "tibial slope", progress);
     let t0 = Instant::now();
     let results = simulate_batch(&jobs, &options, Some(&bar));
     bar.finish_and_clear();
