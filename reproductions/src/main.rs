@@ -135,15 +135,7 @@ fn fregly(args: FreglyArgs) -> ExitCode {
         outcome.files.len(),
         job.out.display()
     );
-    if outcome.failures.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        eprintln!("{} simulation(s) failed:", outcome.failures.len());
-        for f in &outcome.failures {
-            eprintln!("  {f}");
-        }
-        ExitCode::FAILURE
-    }
+    exit_listing(&outcome.failures)
 }
 
 fn parse_implant(s: &str) -> Result<ImplantSource, String> {
@@ -194,15 +186,7 @@ fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
         outcome.files.len(),
         job.out.display()
     );
-    if outcome.failures.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        eprintln!("{} simulation(s) failed:", outcome.failures.len());
-        for f in &outcome.failures {
-            eprintln!("  {f}");
-        }
-        ExitCode::FAILURE
-    }
+    exit_listing(&outcome.failures)
 }
 
 fn tibial_slope(args: TibialSlopeArgs) -> ExitCode {
@@ -228,18 +212,19 @@ fn tibial_slope(args: TibialSlopeArgs) -> ExitCode {
         outcome.files.len(),
         job.out.display()
     );
-    if outcome.failures.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        eprintln!(
-            "{} simulation(s) with failed frames:",
-            outcome.failures.len()
-        );
-        for f in &outcome.failures {
-            eprintln!("  {f}");
-        }
-        ExitCode::FAILURE
+    exit_listing(&outcome.failures)
+}
+
+/// Success if no simulation failed; else the failures listed on stderr and a failure code.
+fn exit_listing(failures: &[impl std::fmt::Display]) -> ExitCode {
+    if failures.is_empty() {
+        return ExitCode::SUCCESS;
     }
+    eprintln!("{} simulation(s) failed:", failures.len());
+    for f in failures {
+        eprintln!("  {f}");
+    }
+    ExitCode::FAILURE
 }
 
 fn main() -> ExitCode {
