@@ -232,31 +232,23 @@ pub fn generate_trial(
         body_mass_kg: Some(subject.mass_kg),
         mirrored_x: false,
     };
-    let activity_index = Activity::ALL
-        .iter()
-        .position(|a| *a == activity)
-        .unwrap_or(0);
-    let measured_right = measure(
-        &right,
-        &options.error,
-        trial_seed(options.seed, subject_index, activity_index),
-    )?;
     // Left knees are simulated in the right-knee frame and written in their own (recorded)
     // frame, as a left knee's instrumented tray and fluoroscopy report them.
-    let recorded = |t: Trial| -> Trial {
-        if subject.side == Side::Left {
-            let mut m = t.mirrored_x();
-            m.metadata.mirrored_x = false;
-            m
-        } else {
-            t
-        }
+    let truth = if subject.side == Side::Left {
+        let mut m = right.mirrored_x();
+        m.metadata.mirrored_x = false;
+        m
+    } else {
+        right
     };
+    // The measurement is drawn from the recorded truth exactly as `write_measured` draws it
+    // from the true file, so both give the same bits.
+    let measured = measure_recorded(&truth, subject_index, activity, options)?;
     Ok(GeneratedTrial {
         subject,
         activity,
-        truth: recorded(right),
-        measured: recorded(measured_right),
+        truth,
+        measured,
         relaxed_frames: sol.relaxed_frames,
         iterations: sol.iterations.iter().sum(),
     })
@@ -367,7 +359,9 @@ pub fn ensure_dataset(dir: &Path) -> Result<PathBuf, Error> {
     ensure_dataset_with(dir, &Options::default())
 }
 
-/// As [`ensure_dataset`] with explicit options (for example half or double kinematic error).
+/// As [`ensure_dataset`] with explicit options. Every call with another error model solves
+/// the truth again (a full data set in `dir`); to share the truth between error models use
+/// [`ensure_measured`].
 ///
 /// # Errors
 /// As [`ensure_dataset`].
@@ -386,6 +380,147 @@ pub fn ensure_dataset_with(dir: &Path, options: &Options) -> Result<PathBuf, Err
     Ok(dir.to_path_buf())
 }
 
+/// The name of the directory, inside a data set directory, that holds the measured trials of
+/// `error`: `measured` for the default [`ErrorModel`], else `measured` followed by what differs
+/// from it, e.g. `measured-kinematic-x0.5` ([`ErrorModel::with_kinematic_scale`]`(0.5)`),
+/// `measured-load-x2`, `measured-sd-1-1-1-2.5-1-1` (kinematic SDs, deg and mm). Distinct
+/// models give distinct names (values in shortest round-trip form).
+pub fn measured_dir_name(error: &ErrorModel) -> String {
+    let nominal = ErrorModel::default();
+    let mut name = String::from("measured");
+    if error.kinematic_sd != nominal.kinematic_sd {
+        name.push_str("-sd");
+        for sd in error.kinematic_sd {
+            name.push_str(&format!("-{sd}"));
+        }
+    }
+    if error.kinematic_scale != nominal.kinematic_scale {
+        name.push_str(&format!("-kinematic-x{}", error.kinematic_scale));
+    }
+    if error.load_scale != nominal.load_scale {
+        name.push_str(&format!("-load-x{}", error.load_scale));
+    }
+    name
+}
+
+/// Where the trials of one error model are: the true trials (`DIR/true`, shared by every
+/// error model) and the measured ones (`DIR/<measured_dir_name>`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DatasetDirs {
+    /// The true trials, `<subject>_<activity>.csv|.sto`.
+    pub truth: PathBuf,
+    /// The measured trials of the error model, same file names.
+    pub measured: PathBuf,
+}
+
+/// The measured trial of the true trial `truth` as written by [`generate_all`] (recorded
+/// frame of its knee), drawn with `error` and the trial's seed: the same values, bit for bit,
+/// as the measured trial [`generate_trial`] makes alongside the truth (the CSV round-trip and
+/// the mirroring of left knees are exact).
+fn measure_recorded(
+    truth: &Trial,
+    subject_index: usize,
+    activity: Activity,
+    options: &Options,
+) -> Result<Trial, Error> {
+    let subject = SUBJECTS[subject_index];
+    let activity_index = Activity::ALL
+        .iter()
+        .position(|a| *a == activity)
+        .unwrap_or(0);
+    let seed = trial_seed(options.seed, subject_index, activity_index);
+    if subject.side == Side::Left {
+        // Simulated (and measured) in the right-knee frame, written in the recorded frame.
+        let mut m = measure(&truth.mirrored_x(), &options.error, seed)?.mirrored_x();
+        m.metadata.mirrored_x = false;
+        Ok(m)
+    } else {
+        measure(truth, &options.error, seed)
+    }
+}
+
+/// Writes the measured trials of `options.error` for the true trials in `dir/true` (as
+/// [`generate_all`] wrote them with the same seed, element sizes and `only`) into
+/// `dir/<measured_dir_name>` (canonical CSV and `.sto`, each file atomically), without
+/// solving the truth model: the files are byte-identical to the `measured/` files that
+/// [`generate_all`] writes with these options. No stamp is written (see [`ensure_measured`]).
+///
+/// # Errors
+/// [`Error::Data`] when a true trial is missing or unreadable, the errors of
+/// [`measure`], and [`Error::Io`] creating the directory.
+pub fn write_measured(dir: &Path, options: &Options) -> Result<Summary, Error> {
+    let start = Instant::now();
+    let mut list = trial_list();
+    if let Some(only) = &options.only {
+        list.retain(|(i, a)| only.contains(&(SUBJECTS[*i].name, *a)));
+    }
+    let out = dir.join(measured_dir_name(&options.error));
+    std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let mut summary = Summary {
+        trials: 0,
+        frames: 0,
+        relaxed_frames: 0,
+        iterations: 0,
+        seconds: 0.0,
+        files: Vec::with_capacity(2 * list.len()),
+    };
+    for (i, a) in list {
+        let stem = trial_stem(&SUBJECTS[i], a);
+        let truth = Trial::read_csv(dir.join("true").join(format!("{stem}.csv")))?;
+        let measured = measure_recorded(&truth, i, a, options)?;
+        let csv = out.join(format!("{stem}.csv"));
+        measured.write_csv_atomic(&csv)?;
+        let sto = out.join(format!("{stem}.sto"));
+        let header = StorageHeader::new(StorageFormat::OpenSim4, format!("{stem}_measured"), true);
+        write_storage(&sto, &header, &measured)?;
+        summary.trials += 1;
+        summary.frames += measured.len();
+        summary.files.extend([csv, sto]);
+    }
+    summary.seconds = start.elapsed().as_secs_f64();
+    Ok(summary)
+}
+
+/// The true trials of `options` and their measured trials under `options.error`, generated on
+/// first use, the truth only once for every error model:
+///
+/// 1. `dir` is made the data set of `options` with the default error model, by
+///    [`ensure_dataset_with`] (`dir/true`, `dir/measured`, `dir/dataset-stamp.txt`: the
+///    expensive truth solve, only when that stamp is missing or stale);
+/// 2. for another error model, `dir/<measured_dir_name>` gets the measured trials from the
+///    true files ([`write_measured`], seconds), with its own `dataset-stamp.txt` (the stamp
+///    of `options`, written last, so an interrupted or stale set is written again).
+///
+/// The measured files equal those of [`generate_all`] with `options` byte for byte.
+///
+/// # Errors
+/// Those of [`ensure_dataset_with`] and [`write_measured`], and [`Error::Io`] on the stamp.
+pub fn ensure_measured(dir: &Path, options: &Options) -> Result<DatasetDirs, Error> {
+    let nominal = Options {
+        error: ErrorModel::default(),
+        ..options.clone()
+    };
+    ensure_dataset_with(dir, &nominal)?;
+    let dirs = DatasetDirs {
+        truth: dir.join("true"),
+        measured: dir.join(measured_dir_name(&options.error)),
+    };
+    if options.error == nominal.error {
+        return Ok(dirs);
+    }
+    let stamp_path = dirs.measured.join(STAMP_FILE);
+    let stamp = options.stamp();
+    if std::fs::read_to_string(&stamp_path).is_ok_and(|s| s == stamp) {
+        return Ok(dirs);
+    }
+    if stamp_path.exists() {
+        std::fs::remove_file(&stamp_path).map_err(|e| Error::io(&stamp_path, e))?;
+    }
+    write_measured(dir, options)?;
+    std::fs::write(&stamp_path, stamp).map_err(|e| Error::io(&stamp_path, e))?;
+    Ok(dirs)
+}
+
 /// A trial in the right-knee frame for analysis: left-knee trials as written (recorded frame,
 /// `mirrored_x = false`) are mirrored with [`Trial::mirrored_x`]; right knees and trials
 /// already mirrored are returned unchanged.
@@ -394,5 +529,29 @@ pub fn to_right_knee_frame(trial: &Trial) -> Trial {
         trial.mirrored_x()
     } else {
         trial.clone()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn measured_directories_are_named_after_what_differs() {
+        assert_eq!(measured_dir_name(&ErrorModel::default()), "measured");
+        assert_eq!(
+            measured_dir_name(&ErrorModel::with_kinematic_scale(0.5)),
+            "measured-kinematic-x0.5"
+        );
+        assert_eq!(
+            measured_dir_name(&ErrorModel::with_kinematic_scale(2.0)),
+            "measured-kinematic-x2"
+        );
+        let other = ErrorModel {
+            kinematic_sd: [1.0, 1.0, 1.0, 3.0, 1.0, 1.0],
+            load_scale: 2.0,
+            ..ErrorModel::default()
+        };
+        assert_eq!(measured_dir_name(&other), "measured-sd-1-1-1-3-1-1-load-x2");
     }
 }

@@ -15,6 +15,22 @@
 //! 4. [`generate_all`] writes `DIR/true/<subject>_<activity>.csv|.sto` and
 //!    `DIR/measured/...` for the 29 trials; [`ensure_dataset`] does so into a cache directory
 //!    when its stamp is missing or stale.
+//! 5. Other error models (the sensitivity study's half and double kinematic error) share the
+//!    truth: [`ensure_measured`] keeps `DIR/true` once and writes each error model's measured
+//!    trials into their own `DIR/<measured_dir_name>` (for example
+//!    `DIR/measured-kinematic-x0.5`), drawn from the true files with the seeds of
+//!    [`generate_all`] ([`write_measured`]), so they are byte-identical to a full generation
+//!    with that error model at a fraction of its cost.
+//!
+//! Cache layout (`DIR`, e.g. [`default_cache_dir`]):
+//!
+//! ```text
+//! DIR/dataset-stamp.txt                  truth and nominal measurements (Options::stamp, written last)
+//! DIR/true/<subject>_<activity>.csv|.sto the true trials, shared by every error model
+//! DIR/measured/...                       measured, default ErrorModel
+//! DIR/measured-kinematic-x0.5/...        measured, ErrorModel::with_kinematic_scale(0.5)
+//! DIR/measured-kinematic-x0.5/dataset-stamp.txt  its Options::stamp, written last
+//! ```
 //!
 //! Every parameter and its source (or "our choice") is listed in the crate README.
 //!
@@ -41,8 +57,9 @@ pub mod truth;
 
 pub use error::Error;
 pub use generate::{
-    GeneratedTrial, Options, Summary, default_cache_dir, ensure_dataset, ensure_dataset_with,
-    generate_all, to_right_knee_frame, trial_list, trial_stem,
+    DatasetDirs, GeneratedTrial, Options, Summary, default_cache_dir, ensure_dataset,
+    ensure_dataset_with, ensure_measured, generate_all, measured_dir_name, to_right_knee_frame,
+    trial_list, trial_stem, write_measured,
 };
 pub use measurement::ErrorModel;
 pub use truth::{Acceptance, TruthModel, TruthParams};

@@ -1,10 +1,15 @@
 //! `datasets-synthetic --out DIR [--seed N] [--kinematic-scale S]`: writes the 29 synthetic
-//! trials (true and measured, CSV and .sto) into DIR.
+//! trials (true and measured, CSV and .sto) into DIR; with `--measured-only`, only the
+//! measured trials of the error model, drawn from the true trials already in `DIR/true`, into
+//! `DIR/measured-kinematic-x<S>` (no truth solve).
 
 use std::path::PathBuf;
 
 use clap::Parser;
-use datasets_synthetic::{ErrorModel, Options, SUBJECTS, generate_all, trial_list, trial_stem};
+use datasets_synthetic::{
+    ErrorModel, Options, SUBJECTS, generate_all, measured_dir_name, trial_list, trial_stem,
+    write_measured,
+};
 
 /// Generate the synthetic CAMS-Knee-like data set.
 #[derive(Parser, Debug)]
@@ -28,6 +33,11 @@ struct Args {
     /// Only these trials, as `<subject>_<activity>` stems (repeatable), e.g. `K5R_squat`.
     #[arg(long)]
     only: Vec<String>,
+    /// Write only the measured trials, from the true trials in `OUT/true` (generated before
+    /// with the same seed, element sizes and `--only`), into `OUT/measured-kinematic-x<S>`
+    /// (`OUT/measured` at scale 1): no truth solve.
+    #[arg(long)]
+    measured_only: bool,
 }
 
 fn main() -> std::process::ExitCode {
@@ -56,6 +66,24 @@ fn main() -> std::process::ExitCode {
             }
         }
         options.only = Some(only);
+    }
+    if args.measured_only {
+        return match write_measured(&args.out, &options) {
+            Ok(s) => {
+                println!(
+                    "{} measured trials, {} files into {}, {:.1} s",
+                    s.trials,
+                    s.files.len(),
+                    args.out.join(measured_dir_name(&options.error)).display(),
+                    s.seconds
+                );
+                std::process::ExitCode::SUCCESS
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                std::process::ExitCode::FAILURE
+            }
+        };
     }
     match generate_all(&args.out, &options) {
         Ok(s) => {

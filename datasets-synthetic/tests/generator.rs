@@ -402,3 +402,66 @@ fn true_walking_loads_follow_the_template_and_left_knees_are_mirrored() {
         }
     }
 }
+
+#[test]
+fn ensure_measured_shares_the_truth_and_matches_a_full_generation() {
+    // A right and a left knee (the left one is measured through the mirroring).
+    let only = Some(vec![
+        ("K5R", Activity::LevelWalking),
+        ("K1L", Activity::LevelWalking),
+    ]);
+    let with = |scale: f64| Options {
+        error: ErrorModel::with_kinematic_scale(scale),
+        only: only.clone(),
+        ..Options::default()
+    };
+    let shared = tempfile::tempdir().unwrap();
+    let stems = ["K5R_level_walking", "K1L_level_walking"];
+    let files = |dir: &std::path::Path| -> Vec<(String, Vec<u8>)> {
+        let mut v = Vec::new();
+        for stem in stems {
+            for ext in ["csv", "sto"] {
+                let p = dir.join(format!("{stem}.{ext}"));
+                v.push((p.display().to_string(), std::fs::read(&p).unwrap()));
+            }
+        }
+        v
+    };
+    let same = |a: &[(String, Vec<u8>)], b: &[(String, Vec<u8>)]| {
+        for ((pa, x), (pb, y)) in a.iter().zip(b) {
+            assert!(!x.is_empty(), "{pa}");
+            assert!(x == y, "{pa} and {pb} differ");
+        }
+    };
+    for scale in [0.5, 2.0] {
+        // The reference: a full generation with that error model (truth solved again).
+        let full = tempfile::tempdir().unwrap();
+        generate_all(full.path(), &with(scale)).unwrap();
+        let dirs = datasets_synthetic::ensure_measured(shared.path(), &with(scale)).unwrap();
+        assert_eq!(dirs.truth, shared.path().join("true"));
+        assert_eq!(
+            dirs.measured,
+            shared.path().join(format!("measured-kinematic-x{scale}"))
+        );
+        same(
+            &files(&full.path().join("measured")),
+            &files(&dirs.measured),
+        );
+        same(&files(&full.path().join("true")), &files(&dirs.truth));
+    }
+    // The nominal measured trials are there too (the truth's own data set), and a second call
+    // neither solves nor writes again: a removed file stays removed.
+    let nominal = datasets_synthetic::ensure_measured(shared.path(), &with(1.0)).unwrap();
+    assert_eq!(nominal.measured, shared.path().join("measured"));
+    let half = datasets_synthetic::ensure_measured(shared.path(), &with(0.5)).unwrap();
+    let csv = half.measured.join("K5R_level_walking.csv");
+    std::fs::remove_file(&csv).unwrap();
+    datasets_synthetic::ensure_measured(shared.path(), &with(0.5)).unwrap();
+    assert!(!csv.exists());
+    // A stale stamp (another seed wrote it) rewrites the measured set.
+    let stamp = half.measured.join(datasets_synthetic::generate::STAMP_FILE);
+    std::fs::write(&stamp, "stale").unwrap();
+    datasets_synthetic::ensure_measured(shared.path(), &with(0.5)).unwrap();
+    assert!(csv.exists());
+    assert_eq!(std::fs::read_to_string(&stamp).unwrap(), with(0.5).stamp());
+}

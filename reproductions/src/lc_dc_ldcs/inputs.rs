@@ -113,39 +113,52 @@ fn read_trial(path: &Path) -> Result<Trial, Error> {
 /// Reading a directory or a file; a measured trial without its true file; no trials.
 pub fn load_trials(dir: &Path) -> Result<Vec<TrialInput>, Error> {
     let measured_dir = dir.join("measured");
-    let synthetic = measured_dir.is_dir();
-    let from = if synthetic {
-        measured_dir
+    if measured_dir.is_dir() {
+        load_trial_dirs(&measured_dir, Some(&dir.join("true")))
     } else {
-        dir.to_path_buf()
-    };
+        load_trial_dirs(dir, None)
+    }
+}
+
+/// The trials `measured/*.csv` (canonical CSV or the CAMS-Knee layout), each with the true
+/// trial of the same file name in `truth` if given (canonical CSV; for instance the
+/// datasets-synthetic `DIR/true` and one error model's `DIR/measured-kinematic-x0.5`).
+/// Sorted by file name.
+///
+/// # Errors
+/// Reading a directory or a file; a measured trial without its true file; no trials.
+pub(crate) fn load_trial_dirs(
+    measured: &Path,
+    truth: Option<&Path>,
+) -> Result<Vec<TrialInput>, Error> {
     let mut out = Vec::new();
-    for path in csv_files(&from)? {
+    for path in csv_files(measured)? {
         let name = path
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("trial")
             .to_string();
-        let measured = read_trial(&path)?;
-        let truth = if synthetic {
-            let t = dir.join("true").join(format!("{name}.csv"));
-            if !t.exists() {
-                return Err(Error::Input(format!(
-                    "{}: no true trial {}",
-                    path.display(),
-                    t.display()
-                )));
+        let measured_trial = read_trial(&path)?;
+        let true_trial = match truth {
+            Some(dir) => {
+                let t = dir.join(format!("{name}.csv"));
+                if !t.exists() {
+                    return Err(Error::Input(format!(
+                        "{}: no true trial {}",
+                        path.display(),
+                        t.display()
+                    )));
+                }
+                Some(Trial::read_csv(&t)?)
             }
-            Some(Trial::read_csv(&t)?)
-        } else {
-            None
+            None => None,
         };
-        out.push(TrialInput::new(name, measured, truth));
+        out.push(TrialInput::new(name, measured_trial, true_trial));
     }
     if out.is_empty() {
         return Err(Error::Input(format!(
             "no .csv trials in {}",
-            from.display()
+            measured.display()
         )));
     }
     Ok(out)

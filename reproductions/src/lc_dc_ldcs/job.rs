@@ -2,6 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
+use super::inputs::load_trial_dirs;
 use super::{FilterReading, Outcome, StudyOptions, TrialInput, load_trials, run_study};
 use crate::Error;
 use crate::implant::{ElementSizes, ImplantSource, load};
@@ -50,17 +51,14 @@ fn keep_quick(trials: Vec<TrialInput>) -> Vec<TrialInput> {
     }
 }
 
-/// The synthetic data set at kinematic error scale `scale` (1: the generator's default data
-/// set in `cache`; others in `cache/kinematic-x<scale>`), the quick trials only in a `-quick`
-/// sibling. Generated on first use (datasets-synthetic's stamp decides).
-fn synthetic(cache: &Path, scale: f64, quick: bool) -> Result<PathBuf, Error> {
-    let mut options = synth::Options::default();
-    let mut dir = if scale == 1.0 {
-        cache.to_path_buf()
-    } else {
-        options.error = synth::ErrorModel::with_kinematic_scale(scale);
-        cache.join(format!("kinematic-x{scale}"))
+/// The synthetic data set's directory in `cache` (the quick trials only in a `-quick`
+/// sibling) and its options at kinematic error scale `scale`.
+fn synthetic_options(cache: &Path, scale: f64, quick: bool) -> (PathBuf, synth::Options) {
+    let mut options = synth::Options {
+        error: synth::ErrorModel::with_kinematic_scale(scale),
+        ..synth::Options::default()
     };
+    let mut dir = cache.to_path_buf();
     if quick {
         options.only = Some(QUICK_SYNTHETIC.to_vec());
         let name = dir
@@ -69,7 +67,16 @@ fn synthetic(cache: &Path, scale: f64, quick: bool) -> Result<PathBuf, Error> {
             .unwrap_or_default();
         dir = dir.with_file_name(format!("{name}-quick"));
     }
-    Ok(synth::ensure_dataset_with(&dir, &options)?)
+    (dir, options)
+}
+
+/// The true and measured trial directories of the synthetic data set at kinematic error
+/// scale `scale` (1: the generator's default data set, `dir/true` and `dir/measured`; others
+/// share `dir/true` and have `dir/measured-kinematic-x<scale>`). Generated on first use
+/// (datasets-synthetic's stamps decide): the truth once, each scale's measurements from it.
+fn synthetic(cache: &Path, scale: f64, quick: bool) -> Result<synth::DatasetDirs, Error> {
+    let (dir, options) = synthetic_options(cache, scale, quick);
+    Ok(synth::ensure_measured(&dir, &options)?)
 }
 
 fn require_dir(dir: &Path) -> Result<(), Error> {
@@ -108,15 +115,15 @@ impl Job {
             }
             None => {
                 let cache = default_cache_dir();
-                let dir = synthetic(&cache, 1.0, self.quick)?;
+                let dirs = synthetic(&cache, 1.0, self.quick)?;
                 provenance.push(format!(
                     "trials: datasets-synthetic (seed {}, nominal error model), cached in {}",
                     synth::generate::DEFAULT_SEED,
-                    dir.display()
+                    dirs.measured.parent().unwrap_or(&dirs.measured).display()
                 ));
                 for &scale in &self.error_scales {
                     let d = synthetic(&cache, scale, self.quick)?;
-                    let mut t = load_trials(&d)?;
+                    let mut t = load_trial_dirs(&d.measured, Some(&d.truth))?;
                     if self.quick {
                         t = keep_quick(t);
                     }
@@ -128,7 +135,7 @@ impl Job {
                         self.error_scales
                     ));
                 }
-                load_trials(&dir)?
+                load_trial_dirs(&dirs.measured, Some(&dirs.truth))?
             }
         };
         if self.quick {
