@@ -208,12 +208,13 @@ pub fn generate_trial(
     let sol = truth.solve_lc(&fe, &loads, &stem)?;
     let mut columns: Vec<Vec<f64>> = (0..12).map(|_| Vec::with_capacity(fe.len())).collect();
     for (q, w) in sol.coordinates.iter().zip(&sol.loads) {
-        // Canonical order: kinematics (deg, mm), then force (N) and moment (N*mm -> N*m).
+        // Canonical order: kinematics (deg, mm), then force (N) and moment (N*m).
+        let (force_n, moment_nm) = w.to_newton_and_newton_metres();
         let values = q
             .to_degrees_mm()
             .into_iter()
-            .chain(w.force.iter().copied())
-            .chain(w.moment.iter().map(|m| m / 1000.0));
+            .chain(force_n)
+            .chain(moment_nm);
         for (c, v) in columns.iter_mut().zip(values) {
             c.push(v);
         }

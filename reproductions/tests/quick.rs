@@ -73,6 +73,7 @@ fn write_dataset(dir: &Path) {
             .unwrap();
         q = sol.coordinates;
         let c = joint.contact_at(&q).unwrap();
+        let (f, m) = Wrench::new(c.force, c.moment).to_newton_and_newton_metres();
         truth.push([
             q.fe.to_degrees(),
             q.aa.to_degrees(),
@@ -80,12 +81,12 @@ fn write_dataset(dir: &Path) {
             q.ml,
             q.ap,
             q.si,
-            c.force.x,
-            c.force.y,
-            c.force.z,
-            c.moment.x / 1e3,
-            c.moment.y / 1e3,
-            c.moment.z / 1e3,
+            f[0],
+            f[1],
+            f[2],
+            m[0],
+            m[1],
+            m[2],
         ]);
     }
     let time: Vec<f64> = (0..FRAMES).map(|k| k as f64 / FS).collect();

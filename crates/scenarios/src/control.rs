@@ -40,6 +40,13 @@ impl Wrench {
         }
     }
 
+    /// The force in N and the moment in N*m (the units of published loads and of the
+    /// canonical trial channels `force_*_N`, `moment_*_Nm`), in x, y, z order: the inverse of
+    /// [`Wrench::from_newton_and_newton_metres`] (the moment, N*mm, divided by 1000).
+    pub fn to_newton_and_newton_metres(&self) -> ([f64; 3], [f64; 3]) {
+        (self.force.into(), (self.moment / 1000.0).into())
+    }
+
     /// A force `force` (N) acting at `point` (tibial frame, mm), moved to the tibial origin:
     /// moment `point x force` (N*mm). This is how Fregly et al. (2008) apply the axial force
     /// at a centre of pressure.
@@ -359,6 +366,20 @@ impl FromStr for Preset {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn newton_metres_round_trip() {
+        // 1 N*m = 1000 N*mm (SI): 2.5 N*m about x is 2500 N*mm.
+        let w = Wrench::from_newton_and_newton_metres([10.0, -20.0, -1500.0], [2.5, -0.75, 12.0]);
+        assert_eq!(w.moment, Vector3::new(2500.0, -750.0, 12000.0));
+        let (f, m) = w.to_newton_and_newton_metres();
+        assert_eq!(f, [10.0, -20.0, -1500.0]);
+        assert_eq!(m, [2.5, -0.75, 12.0]);
+        let back = Wrench::new(Vector3::new(1.0, 2.0, 3.0), Vector3::new(-40.0, 5.0, 600.0));
+        let (f, m) = back.to_newton_and_newton_metres();
+        assert_eq!(m, [-0.04, 0.005, 0.6]);
+        assert_eq!(Wrench::from_newton_and_newton_metres(f, m), back);
+    }
 
     #[test]
     fn axial_split_puts_the_force_at_the_weighted_centre() {

@@ -458,8 +458,10 @@ fn cop(c: &CompartmentResult) -> [f64; 2] {
 fn row(sol: &FrameSolution, contact: &ContactResult, ligament_forces: &[f64]) -> Vec<f64> {
     let mut r = Vec::with_capacity(32 + ligament_forces.len());
     r.extend(sol.coordinates.to_degrees_mm());
-    r.extend(contact.force.iter().copied());
-    r.extend((contact.moment / 1000.0).iter().copied());
+    let (force_n, moment_nm) =
+        Wrench::new(contact.force, contact.moment).to_newton_and_newton_metres();
+    r.extend(force_n);
+    r.extend(moment_nm);
     r.extend(cop(&contact.total));
     r.extend(cop(&contact.medial));
     r.extend(cop(&contact.lateral));
