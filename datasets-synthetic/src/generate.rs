@@ -343,10 +343,15 @@ pub const CACHE_DIR_VAR: &str = "ARTHRO_SYNTHETIC_DIR";
 pub fn default_cache_dir() -> PathBuf {
     match std::env::var_os(CACHE_DIR_VAR) {
         Some(d) if !d.is_empty() => PathBuf::from(d),
-        _ => Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
-            .join("target")
-            .join("synthetic-data"),
+        // The workspace root is the crate directory's parent.
+        _ => {
+            let crate_dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+            crate_dir
+                .parent()
+                .unwrap_or(crate_dir)
+                .join("target")
+                .join("synthetic-data")
+        }
     }
 }
 
