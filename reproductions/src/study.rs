@@ -1,7 +1,13 @@
-//! What every study shares: the solver settings and the progress bar.
+//! What every study shares: the solver settings, the progress bar and the figures' canvas.
 
 use arthro::scenarios::SolverOptions;
+use std::path::Path;
+
 use indicatif::{ProgressBar, ProgressStyle};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::Error;
 
 /// The studies' solver settings: residual tolerances 1e-2 N and 1 N*mm per radian (three orders
 /// of magnitude below the load errors of the trials, tens of N), 200 iterations per attempt.
@@ -29,4 +35,30 @@ pub fn progress_bar(len: usize, message: &str, enabled: bool) -> ProgressBar {
     }
     bar.set_message(message.to_string());
     bar
+}
+
+/// The mapping of a plotting backend's message to [`Error::Plot`] for the figure `file`.
+pub fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
+    move |message| Error::Plot {
+        file: file.to_string(),
+        message,
+    }
+}
+
+/// A white SVG canvas of `size` pixels at `path` with `title` on top (20 px sans-serif): the
+/// drawing area below the title. `file` names the figure in errors.
+///
+/// # Errors
+/// [`Error::Plot`] if the backend cannot draw.
+pub fn titled_canvas<'a>(
+    path: &'a Path,
+    size: (u32, u32),
+    title: &str,
+    file: &str,
+) -> Result<DrawingArea<SVGBackend<'a>, Shift>, Error> {
+    let e = plot_error(file);
+    let root = SVGBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
+    root.titled(title, ("sans-serif", 20))
+        .map_err(|x| e(x.to_string()))
 }

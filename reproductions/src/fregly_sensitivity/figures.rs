@@ -8,16 +8,10 @@ use plotters::prelude::*;
 
 use super::sims::{Run, SPLITS, TABLE3_DOFS, TABLE12_DOFS};
 use crate::Error;
+use crate::study::{plot_error, titled_canvas};
 
 const SIDE_COLOURS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
 const SIDE_NAMES: [&str; 2] = ["medial", "lateral"];
-
-fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Plot {
-        file: file.to_string(),
-        message,
-    }
-}
 
 /// One panel: a title and the runs whose range is shaded.
 struct Panel<'a> {
@@ -74,11 +68,7 @@ fn figure(
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let x = cycle_pct(nominal);
     let (w, h) = (480 * layout.1 as u32, 360 * layout.0 as u32 + 40);
-    let root = SVGBackend::new(&path, (w, h)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let root = root
-        .titled(title, ("sans-serif", 20))
-        .map_err(|x| e(s(&x)))?;
+    let root = titled_canvas(&path, (w, h), title, name)?;
     for (pi, (area, panel)) in root.split_evenly(layout).iter().zip(panels).enumerate() {
         let bands = [band(nominal, &panel.runs, 0), band(nominal, &panel.runs, 1)];
         let top = bands

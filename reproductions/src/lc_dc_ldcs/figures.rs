@@ -8,6 +8,7 @@ use plotters::prelude::*;
 use super::tables::{BOUND_AP_MM, BOUND_IE_DEG, COMPONENTS, Computed, unit};
 use super::{SCENARIOS, label};
 use crate::Error;
+use crate::study::{plot_error, titled_canvas};
 
 const COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
@@ -15,13 +16,6 @@ const COLOURS: [RGBColor; 3] = [
     RGBColor(44, 160, 44),
 ];
 const BAND: RGBColor = RGBColor(215, 215, 215);
-
-fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Plot {
-        file: file.to_string(),
-        message,
-    }
-}
 
 /// Measurement error of a component for Figure 2's grey band: 1 mm and 1 deg for the
 /// fluoroscopic kinematics (Taylor et al. 2017, papers.md "Measurement errors"); `None` for
@@ -47,14 +41,12 @@ fn figure2(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
-    let root = SVGBackend::new(&path, (1400, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let root = root
-        .titled(
-            "Maximum absolute error per trial (bar: min to max over trials); grey: measurement error",
-            ("sans-serif", 20),
-        )
-        .map_err(|x| e(s(&x)))?;
+    let root = titled_canvas(
+        &path,
+        (1400, 900),
+        "Maximum absolute error per trial (bar: min to max over trials); grey: measurement error",
+        name,
+    )?;
     for (ci, (panel, comp)) in root.split_evenly((3, 4)).iter().zip(COMPONENTS).enumerate() {
         let u = unit(comp);
         let top = (0..3)

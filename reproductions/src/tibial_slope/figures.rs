@@ -15,15 +15,9 @@ use plotters::prelude::*;
 use super::run::{Batch, Series};
 use super::tables::{Computed, OUTPUTS};
 use crate::Error;
+use crate::study::{plot_error, titled_canvas};
 
 type Pick = fn(&Series) -> &[f64];
-
-fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Plot {
-        file: file.to_string(),
-        message,
-    }
-}
 
 /// Blue (least slope) to red (most slope).
 fn colour(i: usize, n: usize) -> RGBColor {
@@ -121,12 +115,12 @@ fn grid(
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let cols = b.activities.len().max(1);
-    let root = SVGBackend::new(&path, (700 * cols as u32, 330 * rows.len() as u32 + 40))
-        .into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let root = root
-        .titled(title, ("sans-serif", 20))
-        .map_err(|x| e(s(&x)))?;
+    let root = titled_canvas(
+        &path,
+        (700 * cols as u32, 330 * rows.len() as u32 + 40),
+        title,
+        name,
+    )?;
     let panels = root.split_evenly((rows.len(), cols));
     let n = b.slopes_deg.len();
     for (ri, (label, pick)) in rows.iter().enumerate() {
@@ -192,14 +186,12 @@ fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
     let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
-    let root = SVGBackend::new(&path, (1500, 800)).into_drawing_area();
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let root = root
-        .titled(
-            "Outputs of sweep.csv against the posterior tibial slope",
-            ("sans-serif", 20),
-        )
-        .map_err(|x| e(s(&x)))?;
+    let root = titled_canvas(
+        &path,
+        (1500, 800),
+        "Outputs of sweep.csv against the posterior tibial slope",
+        name,
+    )?;
     let (x0, x1) = (
         b.slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
         b.slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
