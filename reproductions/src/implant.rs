@@ -209,6 +209,29 @@ pub struct LoadedImplant {
     pub description: String,
 }
 
+/// The contact model of a parametric preset at `sizes` with the Fregly et al. (2008) law and
+/// serial contact passes (studies parallelise over simulations), and the implant it is built
+/// from.
+///
+/// # Errors
+/// Building the meshes or the contact model.
+pub fn preset_model(
+    preset: Preset,
+    sizes: ElementSizes,
+) -> Result<(ContactModel<FreglyLaw>, Implant), Error> {
+    let mut params = preset.params();
+    params.femur.element_size_mm = sizes.femur_mm;
+    params.insert.element_size_mm = sizes.insert_mm;
+    let implant = Implant::build(params)?;
+    let model = ContactModel::from_implant(&implant, FreglyLaw::default())?.with_options(
+        ContactOptions {
+            parallel: false,
+            ..ContactOptions::default()
+        },
+    )?;
+    Ok((model, implant))
+}
+
 /// Builds the contact model of `source` with the Fregly et al. (2008) UHMWPE law
 /// ([`FreglyLaw::default`]). `sizes` applies to the parametric preset only; STL surfaces are
 /// used as meshed. Contact passes run serially: studies parallelise over simulations instead.
@@ -222,21 +245,7 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
     };
     match source {
         ImplantSource::UltraCongruent => {
-            let mut params = Preset::UltraCongruent.params();
-            params.femur.element_size_mm = sizes.femur_mm;
-            params.insert.element_size_mm = sizes.insert_mm;
-            let implant = Implant::build(params)?;
-            let layer = InsertLayer::new(
-                implant.insert(),
-                Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-            )?
-            .with_compartments(implant.insert_compartments())?;
-            let model = ContactModel::new(
-                layer,
-                FemoralSurface::new(implant.femur())?,
-                FreglyLaw::default(),
-            )
-            .with_options(serial)?;
+            let (model, implant) = preset_model(Preset::UltraCongruent, sizes)?;
             let description = format!(
                 "parametric ultra-congruent implant (arthro-geometry preset), elements {} mm \
                  femur ({} triangles), {} mm insert ({} triangles)",

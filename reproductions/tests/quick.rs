@@ -10,7 +10,7 @@
 use std::path::Path;
 use std::process::Command;
 
-use arthro::contact::{ContactModel, FemoralSurface, FreglyLaw, InsertLayer, Thickness};
+use arthro::contact::{ContactModel, FreglyLaw};
 use arthro::data::{CanonicalChannel as C, Metadata, Trial};
 use arthro::geometry::implant::{Implant, Preset as ImplantPreset};
 use arthro::scenarios::{
@@ -39,18 +39,7 @@ fn write_dataset(dir: &Path) {
     params.femur.element_size_mm = ElementSizes::COARSE.femur_mm;
     params.insert.element_size_mm = ElementSizes::COARSE.insert_mm;
     let implant = Implant::build(params).unwrap();
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )
-    .unwrap()
-    .with_compartments(implant.insert_compartments())
-    .unwrap();
-    let model = ContactModel::new(
-        layer,
-        FemoralSurface::new(implant.femur()).unwrap(),
-        FreglyLaw::default(),
-    );
+    let model = ContactModel::from_implant(&implant, FreglyLaw::default()).unwrap();
     let mut joint = ContactJointModel::new(&model);
     let options = SolverOptions {
         max_iterations: 200,

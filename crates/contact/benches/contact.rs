@@ -132,18 +132,7 @@ fn benches(c: &mut Criterion) {
         println!("cams_knee skipped: surfaces not found in {CAMS}");
     }
     let implant = Implant::preset(Preset::UltraCongruent).unwrap();
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )
-    .unwrap()
-    .with_compartments(implant.insert_compartments())
-    .unwrap();
-    let model = ContactModel::new(
-        layer,
-        FemoralSurface::new(implant.femur()).unwrap(),
-        LinearLaw::new(463.0, 0.46).unwrap(),
-    );
+    let model = ContactModel::from_implant(&implant, LinearLaw::new(463.0, 0.46).unwrap()).unwrap();
     let si0 = implant.contact_height_mm();
     let q = at_2000_n(&model, implant.nominal_coordinates(), si0 - 1.0, si0 + 0.5);
     bench_model(c, "ultra_congruent", model, q);

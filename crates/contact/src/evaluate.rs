@@ -24,7 +24,7 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::Pose;
+use arthro_geometry::{Implant, Pose};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 
@@ -269,6 +269,22 @@ impl<L: PressureLaw> ContactModel<L> {
             law,
             options: ContactOptions::default(),
         }
+    }
+
+    /// The contact of a parametric implant of arthro-geometry: its insert bearing surface as
+    /// the layer, with the implant's per-element polyethylene thickness and compartments, its
+    /// femoral surface, and `law`; default options.
+    ///
+    /// # Errors
+    /// Those of [`InsertLayer::new`], [`InsertLayer::with_compartments`] and
+    /// [`FemoralSurface::new`].
+    pub fn from_implant(implant: &Implant, law: L) -> Result<Self, ContactError> {
+        let layer = InsertLayer::new(
+            implant.insert(),
+            crate::Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
+        )?
+        .with_compartments(implant.insert_compartments())?;
+        Ok(Self::new(layer, FemoralSurface::new(implant.femur())?, law))
     }
 
     /// Replaces the options.

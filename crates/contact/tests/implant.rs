@@ -1,19 +1,10 @@
 //! The parametric implants of arthro-geometry at a gait-like axial force.
 
-use arthro_contact::{
-    ContactModel, FemoralSurface, FreglyLaw, InsertLayer, PressureLaw, Thickness,
-};
+use arthro_contact::{ContactModel, FreglyLaw, PressureLaw};
 use arthro_geometry::{Implant, Preset};
 
 fn model<L: PressureLaw>(implant: &Implant, law: L) -> ContactModel<L> {
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )
-    .unwrap()
-    .with_compartments(implant.insert_compartments())
-    .unwrap();
-    ContactModel::new(layer, FemoralSurface::new(implant.femur()).unwrap(), law)
+    ContactModel::from_implant(implant, law).unwrap()
 }
 
 #[test]

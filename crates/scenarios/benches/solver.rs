@@ -4,7 +4,7 @@
 //!
 //! `cargo bench -p arthro-scenarios --bench solver`
 
-use arthro_contact::{ContactModel, FemoralSurface, FreglyLaw, InsertLayer, Thickness};
+use arthro_contact::{ContactModel, FreglyLaw};
 use arthro_geometry::JointCoordinates;
 use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
 use arthro_scenarios::{
@@ -15,14 +15,8 @@ use std::hint::black_box;
 
 fn model() -> (ContactModel<FreglyLaw>, JointCoordinates) {
     let implant = Implant::preset(ImplantPreset::UltraCongruent).expect("preset builds");
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )
-    .expect("insert layer");
-    let surface = FemoralSurface::new(implant.femur()).expect("femoral surface");
     (
-        ContactModel::new(layer, surface, FreglyLaw::default()),
+        ContactModel::from_implant(&implant, FreglyLaw::default()).expect("contact model"),
         implant.nominal_coordinates(),
     )
 }

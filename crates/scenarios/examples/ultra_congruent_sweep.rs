@@ -132,15 +132,7 @@ fn sweep(
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     println!("parametric ultra-congruent implant (0.5 mm femur, 0.9 mm insert elements)");
     let implant = Implant::preset(ImplantPreset::UltraCongruent)?;
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )?;
-    let model = ContactModel::new(
-        layer,
-        FemoralSurface::new(implant.femur())?,
-        FreglyLaw::default(),
-    );
+    let model = ContactModel::from_implant(&implant, FreglyLaw::default())?;
     let nominal = implant.nominal_coordinates();
     let mut start = nominal;
     start.si += 0.2;

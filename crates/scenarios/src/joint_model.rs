@@ -59,15 +59,9 @@ impl<L: PressureLaw> JointModel<L> {
     /// # Errors
     /// [`ScenarioError::Model`] if arthro-contact refuses the meshes.
     pub fn from_implant(implant: &Implant, law: L) -> Result<Self, ScenarioError> {
-        let layer = InsertLayer::new(
-            implant.insert(),
-            Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-        )
-        .and_then(|l| l.with_compartments(implant.insert_compartments()))
-        .map_err(|e| contact_error("implant insert layer", &e))?;
-        let surface = FemoralSurface::new(implant.femur())
-            .map_err(|e| contact_error("implant femoral surface", &e))?;
-        Ok(Self::new(ContactModel::new(layer, surface, law)))
+        let contact = ContactModel::from_implant(implant, law)
+            .map_err(|e| contact_error("implant contact", &e))?;
+        Ok(Self::new(contact))
     }
 
     /// The contact of a femoral surface (femoral frame, mm) on an insert bearing surface

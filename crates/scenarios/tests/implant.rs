@@ -1,7 +1,7 @@
 //! The solver on the parametric ultra-congruent implant (arthro-geometry) with the Fregly 2008
 //! pressure law (arthro-contact): the lc -> dc -> lc round trips of issue 5.
 
-use arthro_contact::{ContactModel, FemoralSurface, FreglyLaw, InsertLayer, Thickness};
+use arthro_contact::{ContactModel, FreglyLaw};
 use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
 use arthro_geometry::{Dof, JointCoordinates};
 use arthro_scenarios::{
@@ -11,16 +11,7 @@ use arthro_scenarios::{
 
 fn implant_model() -> (ContactModel<FreglyLaw>, JointCoordinates) {
     let implant = Implant::preset(ImplantPreset::UltraCongruent).unwrap();
-    let layer = InsertLayer::new(
-        implant.insert(),
-        Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-    )
-    .unwrap();
-    let model = ContactModel::new(
-        layer,
-        FemoralSurface::new(implant.femur()).unwrap(),
-        FreglyLaw::default(),
-    );
+    let model = ContactModel::from_implant(&implant, FreglyLaw::default()).unwrap();
     (model, implant.nominal_coordinates())
 }
 

@@ -5,11 +5,9 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use arthro::contact::nalgebra::Vector3;
-use arthro::contact::{
-    ContactModel, ContactOptions, FemoralSurface, FreglyLaw, InsertLayer, Thickness,
-};
+use arthro::contact::{ContactModel, FreglyLaw};
 use arthro::data::Trial;
-use arthro::geometry::implant::{Implant, Preset};
+use arthro::geometry::implant::Preset;
 use arthro::scenarios::{FrameTargets, Wrench, frame_targets};
 use datasets_synthetic as synth;
 
@@ -70,25 +68,7 @@ pub(crate) fn load_implant(
 ) -> Result<StudyImplant, Error> {
     match source {
         FreglyImplant::CruciateRetaining => {
-            // The same construction as crate::implant::load for the ultra-congruent preset.
-            let mut params = Preset::CruciateRetaining.params();
-            params.femur.element_size_mm = sizes.femur_mm;
-            params.insert.element_size_mm = sizes.insert_mm;
-            let implant = Implant::build(params)?;
-            let layer = InsertLayer::new(
-                implant.insert(),
-                Thickness::PerElement(implant.insert_thickness_mm().to_vec()),
-            )?
-            .with_compartments(implant.insert_compartments())?;
-            let model = ContactModel::new(
-                layer,
-                FemoralSurface::new(implant.femur())?,
-                FreglyLaw::default(),
-            )
-            .with_options(ContactOptions {
-                parallel: false,
-                ..ContactOptions::default()
-            })?;
+            let (model, implant) = crate::implant::preset_model(Preset::CruciateRetaining, sizes)?;
             let p = implant.params();
             let description = format!(
                 "parametric cruciate-retaining implant (arthro-geometry preset, PFC Sigma CR-like): \
