@@ -65,15 +65,7 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
     );
     // Reported, not asserted: the bench measures the driver as it is.
     for f in sim.failures() {
-        println!(
-            "  frame {} (t = {} s): {}, {} iterations, residual {:.3e} in {}",
-            f.frame,
-            f.time_s,
-            f.outcome,
-            f.iterations,
-            f.worst_residual,
-            f.worst_dof.name()
-        );
+        println!("  {f}");
     }
     let kin = |k: usize| {
         let v = |c: C| sim.output.canonical(c).expect("kinematics")[k];

@@ -231,6 +231,23 @@ pub struct FrameReport {
     pub residual_ratio: f64,
 }
 
+impl std::fmt::Display for FrameReport {
+    /// `frame 12 (t = 0.12 s): not converged after 200 iterations, largest residual 1.234e0 in
+    /// SI` (N or N*mm).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "frame {} (t = {} s): {} after {} iterations, largest residual {:.3e} in {}",
+            self.frame,
+            self.time_s,
+            self.outcome,
+            self.iterations,
+            self.worst_residual,
+            self.worst_dof.name()
+        )
+    }
+}
+
 /// A simulated trial: the output [`Trial`] and one [`FrameReport`] per frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SimulatedTrial {

@@ -393,3 +393,21 @@ fn a_deeply_interpenetrating_first_start_is_seated_and_converges() {
         assert!((f + a).abs() < 1e-2, "{f} vs {a}");
     }
 }
+
+#[test]
+fn a_frame_report_reads_as_documented() {
+    // The format of the Display doc comment (and of `arthro simulate`'s failure lines).
+    let report = FrameReport {
+        frame: 12,
+        time_s: 0.12,
+        outcome: FrameOutcome::NotConverged,
+        iterations: 200,
+        worst_dof: Dof::Si,
+        worst_residual: 1.234,
+        residual_ratio: 123.4,
+    };
+    assert_eq!(
+        report.to_string(),
+        "frame 12 (t = 0.12 s): not converged after 200 iterations, largest residual 1.234e0 in SI"
+    );
+}

@@ -257,13 +257,9 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
         .map(|f| f.frame)
         .collect();
     let message = failed_frames.first().map(|&k| {
-        let f = &sim.frames[k];
         format!(
-            "frame {k}: {} after {} iterations, largest residual {:.3e} in {} ({} failed frames of {})",
-            f.outcome,
-            f.iterations,
-            f.worst_residual,
-            f.worst_dof.name(),
+            "{} ({} failed frames of {})",
+            sim.frames[k],
             failed_frames.len(),
             sim.frames.len()
         )

@@ -183,16 +183,7 @@ pub(crate) fn simulate(
                             slope_deg: *slope,
                             failed_frames: failed.len(),
                             frames: sim.frames.len(),
-                            message: format!(
-                                "first at frame {} ({:.2} s): {} after {} iterations, largest \
-                                 residual {:.3e} in {}",
-                                f.frame,
-                                f.time_s,
-                                f.outcome,
-                                f.iterations,
-                                f.worst_residual,
-                                f.worst_dof.name()
-                            ),
+                            message: format!("first at {f}"),
                         });
                     }
                     frames += sim.frames.len();

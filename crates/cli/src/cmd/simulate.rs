@@ -314,15 +314,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         return Ok(());
     }
     for f in &failures {
-        eprintln!(
-            "arthro: frame {} (t = {} s): {}, {} iterations, largest residual {:.6e} in {}",
-            f.frame,
-            f.time_s,
-            f.outcome,
-            f.iterations,
-            f.worst_residual,
-            f.worst_dof.name()
-        );
+        eprintln!("arthro: {f}");
     }
     bail!(
         "{} of {total} frames failed (their rows are written to {}, marked in the status column)",
