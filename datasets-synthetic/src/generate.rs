@@ -527,17 +527,6 @@ pub fn ensure_measured(dir: &Path, options: &Options) -> Result<DatasetDirs, Err
     Ok(dirs)
 }
 
-/// A trial in the right-knee frame for analysis: left-knee trials as written (recorded frame,
-/// `mirrored_x = false`) are mirrored with [`Trial::mirrored_x`]; right knees and trials
-/// already mirrored are returned unchanged.
-pub fn to_right_knee_frame(trial: &Trial) -> Trial {
-    if trial.metadata.side == Some(arthro_data::Side::Left) && !trial.metadata.mirrored_x {
-        trial.mirrored_x()
-    } else {
-        trial.clone()
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;

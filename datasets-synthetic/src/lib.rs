@@ -58,8 +58,8 @@ pub mod truth;
 pub use error::Error;
 pub use generate::{
     DatasetDirs, GeneratedTrial, Options, Summary, default_cache_dir, ensure_dataset,
-    ensure_dataset_with, ensure_measured, generate_all, measured_dir_name, to_right_knee_frame,
-    trial_list, trial_stem, write_measured,
+    ensure_dataset_with, ensure_measured, generate_all, measured_dir_name, trial_list, trial_stem,
+    write_measured,
 };
 pub use measurement::ErrorModel;
 pub use truth::{Acceptance, TruthModel, TruthParams};

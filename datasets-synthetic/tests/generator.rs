@@ -376,7 +376,7 @@ fn true_walking_loads_follow_the_template_and_left_knees_are_mirrored() {
             body_mass_kg: SUBJECTS[i].mass_kg,
             factors,
         };
-        let t = datasets_synthetic::to_right_knee_frame(&trial.truth);
+        let t = trial.truth.to_right_knee_frame();
         let fz = t.canonical(CanonicalChannel::ForceSi).unwrap();
         for (k, &f) in fz.iter().enumerate() {
             let target = template.loads(template.normalised_time(k)).force_si_n;

@@ -394,6 +394,22 @@ impl Trial {
         self.mirrored_x_with(&[])
     }
 
+    /// Whether the trial is a left knee still in its recorded frame: one that must be mirrored
+    /// ([`Trial::mirrored_x`]) into the right-knee frame of the models.
+    pub fn is_unmirrored_left_knee(&self) -> bool {
+        self.metadata.side == Some(Side::Left) && !self.metadata.mirrored_x
+    }
+
+    /// The trial in the right-knee frame: mirrored if [`Trial::is_unmirrored_left_knee`], else
+    /// unchanged.
+    pub fn to_right_knee_frame(&self) -> Trial {
+        if self.is_unmirrored_left_knee() {
+            self.mirrored_x()
+        } else {
+            self.clone()
+        }
+    }
+
     /// As [`Trial::mirrored_x`], and the channels named in `also_odd` change sign too (for
     /// x-components of non-canonical vectors, such as a centre of pressure `cop_ml_mm`).
     pub fn mirrored_x_with(&self, also_odd: &[&str]) -> Trial {

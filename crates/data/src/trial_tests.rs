@@ -153,3 +153,22 @@ proptest::proptest! {
         }
     }
 }
+
+#[test]
+fn only_an_unmirrored_left_knee_is_mirrored_into_the_right_knee_frame() {
+    // A left knee as recorded is mirrored (ml_mm changes sign, the flag is set); a right knee,
+    // a knee of unknown side and an already mirrored left knee come back unchanged.
+    let recorded = all_canonical(vec![0.0, 0.01], 1.0);
+    let ml = |t: &Trial| t.canonical(CanonicalChannel::Ml).unwrap()[0];
+    let mut left = recorded.clone();
+    left.metadata.side = Some(Side::Left);
+    assert!(left.is_unmirrored_left_knee());
+    let right_frame = left.to_right_knee_frame();
+    assert_eq!(ml(&right_frame), -ml(&left));
+    assert!(right_frame.metadata.mirrored_x && !right_frame.is_unmirrored_left_knee());
+    assert_eq!(right_frame.to_right_knee_frame(), right_frame);
+    let mut right = recorded.clone();
+    right.metadata.side = Some(Side::Right);
+    assert_eq!(right.to_right_knee_frame(), right);
+    assert_eq!(recorded.to_right_knee_frame(), recorded);
+}

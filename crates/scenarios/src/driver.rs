@@ -69,7 +69,7 @@
 //! are the same bits whatever the number of threads.
 
 use arthro_contact::{CompartmentResult, ContactResult, PressureLaw};
-use arthro_data::{CanonicalChannel, Side, Trial};
+use arthro_data::{CanonicalChannel, Trial};
 use arthro_geometry::{Dof, JointCoordinates};
 use indicatif::ProgressBar;
 use rayon::prelude::*;
@@ -319,7 +319,7 @@ pub fn frame_targets(trial: &Trial) -> Result<Vec<FrameTargets>, ScenarioError> 
 }
 
 fn frame_targets_named(name: &str, trial: &Trial) -> Result<Vec<FrameTargets>, ScenarioError> {
-    if trial.metadata.side == Some(Side::Left) && !trial.metadata.mirrored_x {
+    if trial.is_unmirrored_left_knee() {
         return Err(ScenarioError::UnmirroredLeftKnee {
             trial: name.to_string(),
         });

@@ -263,7 +263,7 @@ fn missing_or_non_finite_channels_are_errors() {
         "{err}"
     );
     let mut left = t.clone();
-    left.metadata.side = Some(Side::Left);
+    left.metadata.side = Some(arthro_data::Side::Left);
     assert!(matches!(
         frame_targets(&left),
         Err(ScenarioError::UnmirroredLeftKnee { .. })

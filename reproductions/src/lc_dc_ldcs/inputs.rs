@@ -19,23 +19,14 @@ pub struct TrialInput {
     pub truth: Option<Trial>,
 }
 
-/// A left-knee trial as recorded is mirrored into the right-knee frame of the model
-/// (arthro-data's [`Trial::mirrored_x`]); right knees and mirrored trials are unchanged.
-fn right_knee(trial: Trial) -> Trial {
-    if trial.metadata.side == Some(Side::Left) && !trial.metadata.mirrored_x {
-        trial.mirrored_x()
-    } else {
-        trial
-    }
-}
-
 impl TrialInput {
-    /// A trial from its parts, both put into the right-knee frame.
+    /// A trial from its parts, both put into the right-knee frame (a left knee as recorded is
+    /// mirrored: [`Trial::to_right_knee_frame`]).
     pub fn new(name: impl Into<String>, measured: Trial, truth: Option<Trial>) -> Self {
         Self {
             name: name.into(),
-            measured: right_knee(measured),
-            truth: truth.map(right_knee),
+            measured: measured.to_right_knee_frame(),
+            truth: truth.map(|t| t.to_right_knee_frame()),
         }
     }
 

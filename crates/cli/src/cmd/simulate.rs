@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use arthro_contact::nalgebra::Vector3;
 use arthro_contact::{ContactOptions, FreglyLaw, LinearLaw, LogLaw, PressureLaw};
-use arthro_data::{Side, Trial};
+use arthro_data::Trial;
 use arthro_geometry::{Implant, JointCoordinates, LengthUnit, Preset as ImplantPreset};
 use arthro_geometry::{StlOptions, read_stl};
 use arthro_scenarios::driver::channels;
@@ -285,7 +285,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let input = Trial::read_csv(&args.trial)
         .with_context(|| format!("reading the trial {}", args.trial.display()))?;
     // Models are right knees: a left knee is mirrored in and its results mirrored back.
-    let left = input.metadata.side == Some(Side::Left) && !input.metadata.mirrored_x;
+    let left = input.is_unmirrored_left_knee();
     let trial = if left { input.mirrored_x() } else { input };
     let options = DriverOptions {
         start,
