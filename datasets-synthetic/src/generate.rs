@@ -81,7 +81,7 @@ impl Options {
 }
 
 /// What [`generate_all`] did.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Summary {
     /// Trials written (each as true and measured, CSV and `.sto`).
     pub trials: usize,
@@ -277,10 +277,7 @@ pub fn trial_list() -> Vec<(usize, Activity)> {
 /// Any trial's error (the first in trial order), or [`Error::Io`] creating the directories.
 pub fn generate_all(out_dir: &Path, options: &Options) -> Result<Summary, Error> {
     let start = Instant::now();
-    let mut list = trial_list();
-    if let Some(only) = &options.only {
-        list.retain(|(i, a)| only.contains(&(SUBJECTS[*i].name, *a)));
-    }
+    let list = selected_trials(options);
     let mut models = Vec::with_capacity(SUBJECTS.len());
     for i in 0..SUBJECTS.len() {
         let (factors, params) = subject_draws(options.seed, i, options);
@@ -299,14 +296,7 @@ pub fn generate_all(out_dir: &Path, options: &Options) -> Result<Summary, Error>
             Ok((trial, files))
         })
         .collect();
-    let mut summary = Summary {
-        trials: 0,
-        frames: 0,
-        relaxed_frames: 0,
-        iterations: 0,
-        seconds: 0.0,
-        files: Vec::new(),
-    };
+    let mut summary = Summary::default();
     for r in results {
         let (trial, files) = r?;
         summary.trials += 1;
@@ -333,6 +323,16 @@ fn write_trial(out_dir: &Path, trial: &GeneratedTrial) -> Result<Vec<PathBuf>, E
         files.push(sto);
     }
     Ok(files)
+}
+
+/// The (subject index, activity) pairs of [`trial_list`] that `options.only` keeps (all when
+/// it is `None`).
+fn selected_trials(options: &Options) -> Vec<(usize, Activity)> {
+    let mut list = trial_list();
+    if let Some(only) = &options.only {
+        list.retain(|(i, a)| only.contains(&(SUBJECTS[*i].name, *a)));
+    }
+    list
 }
 
 /// Environment variable naming the cache directory of [`default_cache_dir`].
@@ -372,18 +372,26 @@ pub fn ensure_dataset(dir: &Path) -> Result<PathBuf, Error> {
 /// # Errors
 /// As [`ensure_dataset`].
 pub fn ensure_dataset_with(dir: &Path, options: &Options) -> Result<PathBuf, Error> {
+    ensure_stamped(dir, &options.stamp(), || generate_all(dir, options))?;
+    Ok(dir.to_path_buf())
+}
+
+/// Runs `write` unless `dir`'s stamp file holds `stamp`, then writes the stamp. A stale stamp
+/// is removed first, so an interrupted write is never taken as complete.
+fn ensure_stamped(
+    dir: &Path,
+    stamp: &str,
+    write: impl FnOnce() -> Result<Summary, Error>,
+) -> Result<(), Error> {
     let stamp_path = dir.join(STAMP_FILE);
-    let stamp = options.stamp();
     if std::fs::read_to_string(&stamp_path).is_ok_and(|s| s == stamp) {
-        return Ok(dir.to_path_buf());
+        return Ok(());
     }
-    // Remove a stale stamp first, so an interrupted regeneration is never taken as complete.
     if stamp_path.exists() {
         std::fs::remove_file(&stamp_path).map_err(|e| Error::io(&stamp_path, e))?;
     }
-    generate_all(dir, options)?;
-    std::fs::write(&stamp_path, stamp).map_err(|e| Error::io(&stamp_path, e))?;
-    Ok(dir.to_path_buf())
+    write()?;
+    std::fs::write(&stamp_path, stamp).map_err(|e| Error::io(&stamp_path, e))
 }
 
 /// The name of the directory, inside a data set directory, that holds the measured trials of
@@ -456,19 +464,12 @@ fn measure_recorded(
 /// [`measure`], and [`Error::Io`] creating the directory.
 pub fn write_measured(dir: &Path, options: &Options) -> Result<Summary, Error> {
     let start = Instant::now();
-    let mut list = trial_list();
-    if let Some(only) = &options.only {
-        list.retain(|(i, a)| only.contains(&(SUBJECTS[*i].name, *a)));
-    }
+    let list = selected_trials(options);
     let out = dir.join(measured_dir_name(&options.error));
     std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
     let mut summary = Summary {
-        trials: 0,
-        frames: 0,
-        relaxed_frames: 0,
-        iterations: 0,
-        seconds: 0.0,
         files: Vec::with_capacity(2 * list.len()),
+        ..Summary::default()
     };
     for (i, a) in list {
         let stem = trial_stem(&SUBJECTS[i], a);
@@ -514,16 +515,9 @@ pub fn ensure_measured(dir: &Path, options: &Options) -> Result<DatasetDirs, Err
     if options.error == nominal.error {
         return Ok(dirs);
     }
-    let stamp_path = dirs.measured.join(STAMP_FILE);
-    let stamp = options.stamp();
-    if std::fs::read_to_string(&stamp_path).is_ok_and(|s| s == stamp) {
-        return Ok(dirs);
-    }
-    if stamp_path.exists() {
-        std::fs::remove_file(&stamp_path).map_err(|e| Error::io(&stamp_path, e))?;
-    }
-    write_measured(dir, options)?;
-    std::fs::write(&stamp_path, stamp).map_err(|e| Error::io(&stamp_path, e))?;
+    ensure_stamped(&dirs.measured, &options.stamp(), || {
+        write_measured(dir, options)
+    })?;
     Ok(dirs)
 }
 
