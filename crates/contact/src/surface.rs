@@ -147,7 +147,10 @@ impl FemoralSurface {
             let (e1, e2) = (tri.b - tri.a, tri.c - tri.a);
             let p = ray.dir.cross(e2);
             let det = e1.dot(p);
-            if det.abs() <= 1e-12 * e1.length() * e2.length() * ray.dir.length() {
+            // Edge-on (|det| <= 1e-12 |e1| |e2| |d|), compared squared to spare three roots.
+            if det * det
+                <= 1e-24 * e1.length_squared() * e2.length_squared() * ray.dir.length_squared()
+            {
                 return None;
             }
             let s = ray.origin - tri.a;
