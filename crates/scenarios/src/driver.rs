@@ -528,15 +528,16 @@ fn starts(
 /// at its start value: a one-dimensional, well-conditioned problem. When the start interpenetrates
 /// deeply (measured kinematics that the model does not share), the full Newton iteration spends
 /// its bounded steps on the stiff coupled modes and may not reach equilibrium; seated first, it
-/// starts near the contact it needs. `None` when SI is not an unknown or the seating fails.
+/// starts near the contact it needs. `None` when SI is not an unknown or the seating fails;
+/// with the Newton iterations the seating spent.
 fn seated<M: crate::solver::JointForceModel + ?Sized>(
     model: &mut M,
     scenario: &Scenario,
     start: &JointCoordinates,
     options: &SolverOptions,
-) -> Option<(JointCoordinates, usize)> {
+) -> (Option<JointCoordinates>, usize) {
     if !scenario.control(Dof::Si).is_unknown() {
-        return None;
+        return (None, 0);
     }
     let mut si_only = *scenario;
     for dof in scenario.unknowns() {
@@ -551,13 +552,16 @@ fn seated<M: crate::solver::JointForceModel + ?Sized>(
     lifted.si += SEAT_LIFT_MM;
     let mut spent = 0;
     for from in [*start, lifted] {
-        let sol = solve_frame(model, &si_only, &from, options).ok()?;
+        // A seating attempt the model cannot evaluate is one that failed.
+        let Ok(sol) = solve_frame(model, &si_only, &from, options) else {
+            continue;
+        };
         spent += sol.iterations;
         if sol.is_converged() {
-            return Some((sol.coordinates, spent));
+            return (Some(sol.coordinates), spent);
         }
     }
-    None
+    (None, spent)
 }
 
 /// How far above a failed start a seating attempt begins (mm): the default contact search
@@ -590,13 +594,15 @@ pub fn solve_frame_with_restarts<M: crate::solver::JointForceModel + ?Sized>(
         spent += sol.iterations;
         base = *start;
     }
-    if !sol.is_converged()
-        && let Some((seat, its)) = seated(model, scenario, &base, options)
-    {
-        let retry = solve_frame(model, scenario, &seat, options)?;
-        spent += its + retry.iterations;
-        if retry.is_converged() {
-            sol = retry;
+    if !sol.is_converged() {
+        let (seat, its) = seated(model, scenario, &base, options);
+        spent += its;
+        if let Some(seat) = seat {
+            let retry = solve_frame(model, scenario, &seat, options)?;
+            spent += retry.iterations;
+            if retry.is_converged() {
+                sol = retry;
+            }
         }
     }
     sol.iterations = spent;
