@@ -31,6 +31,23 @@ pub enum ContactError {
         /// The layer thickness at the element (mm).
         thickness: f64,
     },
+    /// The femur lies deeper in the insert than the search window reaches: along the normal of
+    /// `element` the femoral surface is `depth` mm below the element, beyond the window `window`
+    /// mm, so the window sees no surface there and would report no contact. Widen the window
+    /// (`ContactOptions::window`) past the depth, or start from a shallower pose.
+    #[error(
+        "overlap deeper than the search window: the femur is {depth} mm inside the insert at element {element} (the deepest of {elements} element(s) beyond the window) but the search window is {window} mm; widen the window or start from a shallower pose"
+    )]
+    DeepOverlap {
+        /// The deepest element affected (insert triangle index).
+        element: usize,
+        /// Its depth of interpenetration (mm), the largest found.
+        depth: f64,
+        /// The search window (mm).
+        window: f64,
+        /// Number of elements affected.
+        elements: usize,
+    },
     /// A contact cache built for another insert layer was passed (its length differs from the
     /// number of elements). Create the cache with [`crate::ContactCache::new`] for this layer.
     #[error("contact cache holds {cache} elements but the layer has {layer}")]

@@ -33,12 +33,17 @@ use crate::law::{LawPoint, PressureLaw};
 use crate::layer::InsertLayer;
 use crate::surface::{FemoralSurface, NO_TRIANGLE};
 
+/// Largest search window (mm): half a metre, beyond the size of any knee component.
+pub const MAX_WINDOW_MM: f64 = 500.0;
+
 /// Options of the contact pass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactOptions {
     /// Half-width `w` of the search window along each element normal (mm). Depths beyond `w`
-    /// are not seen (such an element reports no contact), so `w` must exceed the largest
-    /// interpenetration expected; gaps up to `w` are still tracked by the cache.
+    /// are not measured, so `w` must exceed the largest interpenetration expected; an element
+    /// that lies inside the femur (by the surface's winding) farther than `w` from its surface
+    /// makes the evaluation fail with [`ContactError::DeepOverlap`] instead of reading as no
+    /// contact. Gaps up to `w` are still tracked by the cache.
     pub window: f64,
     /// Evaluate the elements on the current rayon thread pool. The results do not depend on it.
     pub parallel: bool,
@@ -195,7 +200,7 @@ pub(crate) struct ElementState {
     pub law: LawPoint,
     /// Unit normal of the femoral triangle hit, tibial frame (for the derivative).
     pub hit_normal: Vector3<f64>,
-    /// 0: no contact, 1: in contact, 2: law failed.
+    /// 0: no contact, 1: in contact, 2: law failed, 3: overlap deeper than the window.
     pub status: u8,
 }
 
@@ -290,12 +295,15 @@ impl<L: PressureLaw> ContactModel<L> {
     /// Replaces the options.
     ///
     /// # Errors
-    /// [`ContactError::InvalidParameter`] unless the window is finite and > 0.
+    /// [`ContactError::InvalidParameter`] unless `0 < window <= MAX_WINDOW_MM`.
     pub fn with_options(mut self, options: ContactOptions) -> Result<Self, ContactError> {
-        if !(options.window.is_finite() && options.window > 0.0) {
+        if !(options.window > 0.0 && options.window <= MAX_WINDOW_MM) {
             return Err(ContactError::param(
                 "window",
-                format!("must be finite and > 0 mm, got {}", options.window),
+                format!(
+                    "must lie in (0, {MAX_WINDOW_MM}] mm (no knee component is larger), got {}",
+                    options.window
+                ),
             ));
         }
         self.options = options;
@@ -330,8 +338,10 @@ impl<L: PressureLaw> ContactModel<L> {
     /// Evaluates the contact with the femur at `pose` (femoral frame to tibial frame).
     ///
     /// # Errors
-    /// [`ContactError::CacheMismatch`] when `cache` was built for another layer. Law failures
-    /// are reported per element in [`ContactResult::failures`], not as an error.
+    /// [`ContactError::CacheMismatch`] when `cache` was built for another layer;
+    /// [`ContactError::DeepOverlap`] when the femur lies deeper in the insert than the search
+    /// window. Law failures are reported per element in [`ContactResult::failures`], not as an
+    /// error.
     pub fn evaluate(
         &self,
         pose: &Pose,
@@ -380,6 +390,25 @@ impl<L: PressureLaw> ContactModel<L> {
                     .map(|(i, hint)| self.element(i, &frame, hint)),
             );
         }
+        let deep = states
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.status == 3)
+            .fold((0, None::<(usize, f64)>), |(count, worst), (i, s)| {
+                let worst = match worst {
+                    Some((_, d)) if d >= s.depth => worst,
+                    _ => Some((i, s.depth)),
+                };
+                (count + 1, worst)
+            });
+        if let (elements, Some((element, depth))) = deep {
+            return Err(ContactError::DeepOverlap {
+                element,
+                depth,
+                window: self.options.window,
+                elements,
+            });
+        }
         Ok(states)
     }
 
@@ -410,6 +439,18 @@ impl<L: PressureLaw> ContactModel<L> {
                 && memory.distance > 0.0
                 && (c - memory.anchor).norm_squared() < 0.25 * w * w;
             if !recent {
+                // Whether the element lies inside the femur deeper than the window: the line
+                // continued below the window meets the surface from its inside (the surface's
+                // outward normal opposes the element's). Such an element gets no certificate, so
+                // it is tested again at every evaluation.
+                if let Some(depth) = self.surface.overlap_below(&c, &n, w) {
+                    *memory = CacheEntry::EMPTY;
+                    return ElementState {
+                        depth,
+                        status: 3,
+                        ..ElementState::NONE
+                    };
+                }
                 let d = self.surface.distance_capped(&c, 4.0 * w);
                 *memory = CacheEntry {
                     hint: NO_TRIANGLE,

@@ -45,6 +45,81 @@ pub struct InsertLayer {
     pub(crate) areas: Vec<f64>,
     pub(crate) thickness: Vec<f64>,
     pub(crate) lateral: Vec<bool>,
+    /// Per element, its edge-connected component (elements sharing an edge with a neighbour).
+    component: Vec<u32>,
+    /// Per element, whether its winding is opposite to its component's first element once the
+    /// component is made consistent (neighbours traverse a shared edge in opposite directions).
+    rewind: Vec<bool>,
+    /// Shared edges across which no consistent winding exists (a non-orientable surface).
+    conflicts: usize,
+}
+
+/// What [`InsertLayer::orient_toward`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Orientation {
+    /// Elements whose normal was reversed.
+    pub flipped: usize,
+    /// Elements that were wound against the rest of their piece of mesh (by area) and were
+    /// turned to agree with it: inconsistent winding, whose springs would otherwise pull on the
+    /// femur.
+    pub rewound: usize,
+    /// Shared edges across which the winding cannot be made consistent (a non-orientable
+    /// surface); 0 for a usable insert.
+    pub conflicts: usize,
+}
+
+/// Per triangle its edge-connected component and whether it must be reversed to agree with
+/// the component's first triangle, and the number of conflicting edges.
+fn winding_components(triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<bool>, usize) {
+    let n = triangles.len();
+    // One (undirected edge, triangle, forward) record per directed edge use, sorted by edge.
+    let mut uses: Vec<(u64, u32, bool)> = Vec::with_capacity(3 * n);
+    for (t, tri) in triangles.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            let key = (u64::from(a.min(b)) << 32) | u64::from(a.max(b));
+            uses.push((key, t as u32, a < b));
+        }
+    }
+    uses.sort_unstable();
+    // Manifold edges (two uses) link two triangles; `same` when both run the edge the same way.
+    let mut links: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
+    for group in uses.chunk_by(|x, y| x.0 == y.0) {
+        if let [(_, t, f), (_, u, g)] = group
+            && t != u
+        {
+            links[*t as usize].push((*u, f == g));
+            links[*u as usize].push((*t, f == g));
+        }
+    }
+    let mut component = vec![u32::MAX; n];
+    let mut rewind = vec![false; n];
+    let mut conflicts = 0;
+    let mut stack = Vec::new();
+    let mut next = 0u32;
+    for root in 0..n {
+        if component[root] != u32::MAX {
+            continue;
+        }
+        component[root] = next;
+        stack.push(root);
+        while let Some(t) = stack.pop() {
+            for &(u, same) in &links[t] {
+                let want = rewind[t] ^ same;
+                let u = u as usize;
+                if component[u] == u32::MAX {
+                    component[u] = next;
+                    rewind[u] = want;
+                    stack.push(u);
+                } else if rewind[u] != want {
+                    conflicts += 1;
+                }
+            }
+        }
+        next += 1;
+    }
+    // Each conflicting edge was seen from both sides.
+    (component, rewind, conflicts / 2)
 }
 
 impl InsertLayer {
@@ -92,12 +167,16 @@ impl InsertLayer {
             areas.push(mesh.area(t));
         }
         let lateral = centroids.iter().map(|c| c.x >= 0.0).collect();
+        let (component, rewind, conflicts) = winding_components(mesh.triangles());
         Ok(Self {
             centroids,
             normals,
             areas,
             thickness,
             lateral,
+            component,
+            rewind,
+            conflicts,
         })
     }
 
@@ -117,20 +196,54 @@ impl InsertLayer {
         Ok(self)
     }
 
-    /// Flips every normal if the area-weighted mean normal points away from `direction`
-    /// (tibial frame; for an insert under the femur, `+z`). Returns whether it flipped.
-    pub fn orient_toward(&mut self, direction: &Vector3<f64>) -> bool {
-        let mean: Vector3<f64> = self
-            .normals
+    /// Orients every normal toward `direction` (tibial frame; for an insert under the femur,
+    /// `+z`), per edge-connected piece of the mesh: first each element's winding is made
+    /// consistent with its neighbours' (neighbours run a shared edge in opposite directions),
+    /// then each piece is flipped as a whole if its area-weighted mean normal points away from
+    /// `direction`. So a mesh with a few triangles wound the wrong way gets them turned, and no
+    /// element's spring pulls on the femur. Returns what was changed.
+    pub fn orient_toward(&mut self, direction: &Vector3<f64>) -> Orientation {
+        let pieces = self
+            .component
             .iter()
-            .zip(&self.areas)
-            .map(|(n, a)| n * *a)
-            .sum();
-        let flip = mean.dot(direction) < 0.0;
-        if flip {
-            self.normals.iter_mut().for_each(|n| *n = -*n);
+            .map(|&c| c as usize + 1)
+            .max()
+            .unwrap_or(0);
+        let mut mean = vec![Vector3::zeros(); pieces];
+        for i in 0..self.len() {
+            let n = if self.rewind[i] {
+                -self.normals[i]
+            } else {
+                self.normals[i]
+            };
+            mean[self.component[i] as usize] += n * self.areas[i];
         }
-        flip
+        let piece_flip: Vec<bool> = mean.iter().map(|m| m.dot(direction) < 0.0).collect();
+        let mut out = Orientation {
+            conflicts: self.conflicts,
+            ..Orientation::default()
+        };
+        // Rewound elements are the minority of their piece once it is oriented: those whose
+        // final flip differs from the piece's majority.
+        let mut flipped_area = vec![0.0f64; pieces];
+        let mut piece_area = vec![0.0f64; pieces];
+        for i in 0..self.len() {
+            let c = self.component[i] as usize;
+            let flip = self.rewind[i] ^ piece_flip[c];
+            piece_area[c] += self.areas[i];
+            if flip {
+                flipped_area[c] += self.areas[i];
+                self.normals[i] = -self.normals[i];
+                out.flipped += 1;
+            }
+        }
+        for i in 0..self.len() {
+            let c = self.component[i] as usize;
+            let flip = self.rewind[i] ^ piece_flip[c];
+            let majority_flipped = 2.0 * flipped_area[c] > piece_area[c];
+            out.rewound += usize::from(flip != majority_flipped);
+        }
+        out
     }
 
     /// Number of elements.
@@ -179,17 +292,17 @@ impl InsertLayer {
 
     /// Heap memory of the element arrays (bytes).
     pub fn memory_bytes(&self) -> usize {
-        self.len() * (2 * std::mem::size_of::<Vector3<f64>>() + 2 * 8 + 1)
+        self.len() * (2 * std::mem::size_of::<Vector3<f64>>() + 2 * 8 + 4 + 2)
     }
 }
 
 fn check_thickness(i: usize, h: f64) -> Result<(), ContactError> {
-    if h.is_finite() && h > 0.0 {
+    if h > 0.0 && h <= 500.0 {
         Ok(())
     } else {
         Err(ContactError::param(
             "thickness",
-            format!("must be finite and > 0 mm, got {h} at element {i}"),
+            format!("must lie in (0, 500] mm, got {h} at element {i}"),
         ))
     }
 }

@@ -59,7 +59,10 @@ pub use derivative::WrenchDerivative;
 pub use error::ContactError;
 pub use evaluate::{
     CompartmentResult, ContactCache, ContactModel, ContactOptions, ContactResult, ElementFailure,
+    MAX_WINDOW_MM,
 };
-pub use law::{FreglyLaw, LawPoint, LinearLaw, LogLaw, PressureLaw, foundation_modulus};
-pub use layer::{Compartment, InsertLayer, Thickness};
+pub use law::{
+    FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw, foundation_modulus,
+};
+pub use layer::{Compartment, InsertLayer, Orientation, Thickness};
 pub use surface::FemoralSurface;

@@ -4,7 +4,7 @@ use arthro_geometry::TriMesh;
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::math::Vector as GVec;
 use parry3d_f64::query::details::local_ray_intersection_with_triangle;
-use parry3d_f64::query::{PointQuery, Ray, RayCast};
+use parry3d_f64::query::{PointQuery, PointQueryWithLocation, Ray, RayCast};
 use parry3d_f64::shape::TriMesh as ParryMesh;
 
 use crate::ContactError;
@@ -187,6 +187,44 @@ impl FemoralSurface {
             Some(proj) => na(proj.point - g(point)).norm().min(max),
             None => max,
         }
+    }
+
+    /// The depth (mm) at which the line `point - s dir`, `s > window`, first meets the surface
+    /// from its inside (the hit triangle's winding normal has a negative component along
+    /// `dir`) while `point` lies on the inner side of its nearest surface point and farther than
+    /// `window` from it, or `None`. For an element at `point` with normal `dir` (femoral frame), a hit
+    /// means the femur covers the element deeper than the search window.
+    pub(crate) fn overlap_below(
+        &self,
+        point: &Vector3<f64>,
+        dir: &Vector3<f64>,
+        window: f64,
+    ) -> Option<f64> {
+        let reach = (self.hi - self.lo).norm() + window;
+        let ray = Ray::new(g(&(point - dir * window)), g(&-dir));
+        let hit = self
+            .mesh
+            .cast_local_ray_and_get_normal(&ray, reach, false)?;
+        if self.winding_normal(hit.subshape).dot(dir) >= 0.0 {
+            return None;
+        }
+        // The point must also lie on the inner side of its nearest surface point, farther than
+        // the window: an open surface can be entered through its rim without a crossing, and
+        // an element at a grazing angle to the surface (a steep rim) meets it far along its
+        // normal while it is only a little inside; such an element is within the window's
+        // reach and not a deep overlap.
+        let (proj, (t, _)) = self
+            .mesh
+            .project_local_point_and_get_location_with_max_dist(g(point), false, reach)?;
+        let offset = point - na(proj.point);
+        let deep = offset.dot(&self.winding_normal(t)) < 0.0 && offset.norm() > window;
+        deep.then_some(window + hit.time_of_impact)
+    }
+
+    /// The (unnormalised) normal of triangle `t` by its winding, femoral frame.
+    fn winding_normal(&self, t: u32) -> Vector3<f64> {
+        let tri = self.mesh.triangle(t);
+        na(tri.b - tri.a).cross(&na(tri.c - tri.a))
     }
 
     /// Casts the ray `origin + s dir`, `0 <= s <= max_toi` (femoral frame, `dir` unit), and

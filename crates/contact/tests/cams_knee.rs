@@ -26,7 +26,7 @@ fn load<L: PressureLaw>(law: L) -> Option<ContactModel<L>> {
     let mut layer = InsertLayer::new(&insert, Thickness::Uniform(6.0)).unwrap();
     let flipped = layer.orient_toward(&Vector3::z());
     println!(
-        "insert: {} triangles, normals flipped: {flipped}; femur: {} triangles",
+        "insert: {} triangles, normals flipped: {flipped:?}; femur: {} triangles",
         insert.len(),
         femur.len()
     );
@@ -40,18 +40,26 @@ fn load<L: PressureLaw>(law: L) -> Option<ContactModel<L>> {
 /// The SI offset (mm) giving `target` N of axial force at flexion `fe` (deg), the .osim's
 /// neutral AP (femoral origin 8 mm posterior of the tibial origin) and no other rotation, by
 /// bisection on [18.5, 25] mm (clear of the insert at 25 mm; at 18.5 mm about 1 mm deep, within
-/// the 3 mm search window).
+/// the 3 mm search window, at 0 deg; raised in 0.25 mm steps where it is deeper than that).
 fn si_for_force<L: PressureLaw>(
     model: &ContactModel<L>,
     fe: f64,
     target: f64,
 ) -> (f64, arthro_contact::ContactResult) {
     let mut cache = model.new_cache();
-    let mut eval = |si: f64| {
+    let mut try_eval = |si: f64| {
         let q = JointCoordinates::from_degrees_mm(fe, 0.0, 0.0, 0.0, -8.0, si);
-        model.evaluate(&q.to_pose(), &mut cache).unwrap()
+        model.evaluate(&q.to_pose(), &mut cache)
     };
-    let (mut lo, mut hi) = (18.5, 25.0);
+    // At 30 deg of flexion, 18.5 mm puts parts of the femur more than the window deep
+    // (ContactError::DeepOverlap): start the bracket at the first 0.25 mm step within reach.
+    let mut lo = 18.5;
+    while try_eval(lo).is_err() {
+        lo += 0.25;
+        assert!(lo < 25.0);
+    }
+    let mut eval = |si: f64| try_eval(si).unwrap();
+    let mut hi = 25.0;
     assert!(eval(lo).total.axial_force() > target);
     assert!(eval(hi).total.axial_force() < target);
     for _ in 0..50 {

@@ -7,11 +7,16 @@ use crate::ContactError;
 /// `K = (1 - nu) E / ((1 + nu)(1 - 2 nu))` (Fregly et al. 2008, eq. (1) with constant `E`;
 /// Bei and Fregly 2004).
 ///
+/// Like [`super::LogLaw`], the law has no value at `d >= h`: the layer cannot be compressed
+/// below zero thickness, and a linear spring there would report arbitrarily large forces
+/// ([`ContactError::Overclosed`]).
+///
 /// ```
 /// use arthro_contact::{LinearLaw, PressureLaw};
 /// let law = LinearLaw::new(463.0, 0.46).unwrap();
 /// let p = law.evaluate(0.1, 6.0).unwrap();
 /// assert!((p.pressure - law.foundation_modulus() * 0.1 / 6.0).abs() < 1e-12);
+/// assert!(law.evaluate(6.0, 6.0).is_err()); // fully compressed
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearLaw {
@@ -39,6 +44,9 @@ impl PressureLaw for LinearLaw {
     fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError> {
         if depth <= 0.0 {
             return Ok(LawPoint::default());
+        }
+        if depth >= thickness {
+            return Err(ContactError::Overclosed { depth, thickness });
         }
         let s = self.k / thickness;
         Ok(LawPoint {

@@ -63,20 +63,24 @@ impl<L: PressureLaw + ?Sized> PressureLaw for Box<L> {
 /// (Fregly et al. 2008, eq. (1); Bei and Fregly 2004).
 ///
 /// # Errors
-/// [`ContactError::InvalidParameter`] unless `E > 0` is finite and `-1 < nu < 0.5`.
+/// [`ContactError::InvalidParameter`] unless `0 < E <= MAX_MODULUS_MPA` and `-1 < nu < 0.5`.
 pub fn foundation_modulus(youngs_modulus: f64, poisson_ratio: f64) -> Result<f64, ContactError> {
     check_modulus(youngs_modulus)?;
     let nu = check_poisson(poisson_ratio)?;
     Ok((1.0 - nu) * youngs_modulus / ((1.0 + nu) * (1.0 - 2.0 * nu)))
 }
 
+/// Largest accepted Young's modulus (MPa): 10 TPa, ten times diamond's. Larger values are no
+/// material and let the pressure overflow to infinity.
+pub const MAX_MODULUS_MPA: f64 = 1e7;
+
 pub(crate) fn check_modulus(e: f64) -> Result<f64, ContactError> {
-    if e.is_finite() && e > 0.0 {
+    if e.is_finite() && e > 0.0 && e <= MAX_MODULUS_MPA {
         Ok(e)
     } else {
         Err(ContactError::param(
             "youngs_modulus",
-            format!("must be finite and > 0 MPa, got {e}"),
+            format!("must lie in (0, {MAX_MODULUS_MPA}] MPa, got {e}"),
         ))
     }
 }
