@@ -49,6 +49,37 @@ pub enum GeometryError {
         /// `non-finite`, `degenerate` or `a duplicate`.
         kind: &'static str,
     },
+    /// An STL file holds triangles with a NaN or infinite coordinate. They are refused by
+    /// default ([`crate::DefectPolicy::SkipRepairable`]): skipping them would leave holes in the
+    /// surface. Re-export the file, or read it with [`crate::DefectPolicy::Skip`] to see what
+    /// else it holds.
+    #[error(
+        "{count} of {triangles} stl triangles have a non-finite (NaN or infinite) coordinate, the first is triangle {first} (0-based, in file order)"
+    )]
+    NonFiniteTriangles {
+        /// Number of such triangles.
+        count: usize,
+        /// Index of the first in the file.
+        first: usize,
+        /// Triangles in the file.
+        triangles: usize,
+    },
+    /// A mesh's size is implausible for the length unit it was declared in (a millimetre mesh
+    /// read as metres, or the reverse): its largest bounding-box extent lies outside the range
+    /// of a knee component. Check the unit.
+    #[error(
+        "the mesh is {extent_mm} mm across (largest bounding-box extent, read in {unit}), outside the {min_mm}-{max_mm} mm of a knee component: is the unit right?"
+    )]
+    ImplausibleSize {
+        /// The largest bounding-box extent (mm, after unit conversion).
+        extent_mm: f64,
+        /// The unit the coordinates were read in (`m` or `mm`).
+        unit: &'static str,
+        /// Smallest plausible extent (mm).
+        min_mm: f64,
+        /// Largest plausible extent (mm).
+        max_mm: f64,
+    },
 }
 
 impl GeometryError {

@@ -67,4 +67,7 @@ pub use mesh::TriMesh;
 pub use mirror::{mirror_axial, mirror_point, mirror_pose, mirror_vector};
 pub use primitives::{CapSize, CylinderPatch, Facing, PlanePatch, SphereCap};
 pub use stats::MeshStats;
-pub use stl::{DefectPolicy, LengthUnit, StlFormat, StlOptions, StlReport, read_stl, write_stl};
+pub use stl::{
+    DefectPolicy, KNEE_EXTENT_RANGE_MM, LengthUnit, StlFormat, StlOptions, StlReport,
+    check_knee_size, read_stl, write_stl,
+};

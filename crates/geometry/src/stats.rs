@@ -24,6 +24,11 @@ pub struct MeshStats {
     /// Degenerate triangles skipped when the mesh was loaded (from the
     /// [`crate::stl::StlReport`]; 0 for a generated mesh).
     pub degenerate_skipped: usize,
+    /// Triangles with a non-finite coordinate skipped when the mesh was loaded (0 unless it was
+    /// read with [`crate::DefectPolicy::Skip`]).
+    pub non_finite_skipped: usize,
+    /// Duplicate triangles skipped when the mesh was loaded.
+    pub duplicate_skipped: usize,
     /// Lower corner of the axis-aligned bounding box (mm).
     pub bbox_min_mm: [f64; 3],
     /// Upper corner of the axis-aligned bounding box (mm).
@@ -34,6 +39,34 @@ impl MeshStats {
     /// The statistics of `mesh`; `degenerate_skipped` is carried over from loading. Fails for
     /// a mesh without triangles, whose edge lengths and bounding box are undefined.
     pub fn of(mesh: &TriMesh, degenerate_skipped: usize) -> Result<Self, GeometryError> {
+        Self::with_skipped(mesh, [degenerate_skipped, 0, 0])
+    }
+
+    /// The statistics of a mesh read from STL, with the triangles skipped on reading from its
+    /// `report`. Fails for a mesh without triangles; when the file's triangles were all skipped,
+    /// the message says how many of each kind.
+    pub fn of_read(mesh: &TriMesh, report: &crate::StlReport) -> Result<Self, GeometryError> {
+        if mesh.is_empty() && report.skipped() > 0 {
+            return Err(GeometryError::InvalidMesh(format!(
+                "no triangles left: all {} triangles of the file were skipped ({} degenerate, {} non-finite, {} duplicate), so statistics are undefined",
+                report.triangles_in_file,
+                report.degenerate_skipped,
+                report.non_finite_skipped,
+                report.duplicate_skipped
+            )));
+        }
+        Self::with_skipped(
+            mesh,
+            [
+                report.degenerate_skipped,
+                report.non_finite_skipped,
+                report.duplicate_skipped,
+            ],
+        )
+    }
+
+    fn with_skipped(mesh: &TriMesh, skipped: [usize; 3]) -> Result<Self, GeometryError> {
+        let [degenerate_skipped, non_finite_skipped, duplicate_skipped] = skipped;
         if mesh.is_empty() {
             return Err(GeometryError::InvalidMesh(
                 "no triangles: statistics are undefined".into(),
@@ -67,6 +100,8 @@ impl MeshStats {
             edge_max_mm: hi,
             boundary_edges: boundary,
             degenerate_skipped,
+            non_finite_skipped,
+            duplicate_skipped,
             bbox_min_mm: [bmin.x, bmin.y, bmin.z],
             bbox_max_mm: [bmax.x, bmax.y, bmax.z],
         })

@@ -74,8 +74,13 @@ impl std::str::FromStr for LengthUnit {
 /// What to do with defective triangles (non-finite, degenerate, duplicate).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum DefectPolicy {
-    /// Skip them and count them in the [`StlReport`].
+    /// Skip degenerate and duplicate triangles and count them in the [`StlReport`]; refuse
+    /// triangles with a non-finite coordinate with [`GeometryError::NonFiniteTriangles`]
+    /// (dropping them would leave holes in a contact surface without a word).
     #[default]
+    SkipRepairable,
+    /// Skip every defective triangle, the non-finite ones too, and count them in the
+    /// [`StlReport`] (for reporting what a file holds, as `arthro mesh stats` does).
     Skip,
     /// Fail with [`GeometryError::StlDefect`] at the first one.
     Refuse,
@@ -94,12 +99,13 @@ pub struct StlOptions {
 }
 
 impl StlOptions {
-    /// Exact welding, defects skipped, coordinates in `unit`.
+    /// Exact welding, degenerate and duplicate triangles skipped, non-finite ones refused
+    /// ([`DefectPolicy::SkipRepairable`]), coordinates in `unit`.
     pub fn new(unit: LengthUnit) -> Self {
         Self {
             unit,
             weld_tolerance_mm: 0.0,
-            defects: DefectPolicy::Skip,
+            defects: DefectPolicy::SkipRepairable,
         }
     }
 }
@@ -176,6 +182,14 @@ pub fn parse_stl(
             .unwrap_or(bytes.len());
         bytes[s..].len() >= 5 && bytes[s..s + 5].eq_ignore_ascii_case(b"solid")
     };
+    if !binary_size_matches(bytes) && looks_like_utf16(bytes) {
+        return Err(GeometryError::Stl {
+            offset: 0,
+            reason:
+                "the file is utf-16 text, not stl: save it as ascii (utf-8) stl or as binary stl"
+                    .into(),
+        });
+    }
     let raw = if binary_size_matches(bytes) {
         read_binary(bytes)?
     } else if starts_solid {
@@ -210,10 +224,76 @@ pub fn write_stl(
         path: path.to_path_buf(),
         source,
     };
-    let file = std::fs::File::create(path).map_err(io)?;
-    let mut w = std::io::BufWriter::new(file);
-    write_stl_to(&mut w, mesh, unit).map_err(io)?;
-    w.flush().map_err(io)
+    check_output_path(path)?;
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(io)?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        write_stl_to(&mut w, mesh, unit).map_err(io)?;
+        w.flush().map_err(io)?;
+    }
+    tmp.as_file().sync_all().map_err(io)?;
+    tmp.persist(path).map_err(|e| io(e.error))?;
+    Ok(())
+}
+
+/// Refuses an output path that exists and is not a writable regular file (a symbolic link,
+/// directory, device or read-only file), which writing would replace or could not hold a mesh.
+fn check_output_path(path: &Path) -> Result<(), GeometryError> {
+    let refuse = |what: &str| GeometryError::Io {
+        path: path.to_path_buf(),
+        source: std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            format!("refusing to write the output here: {what}"),
+        ),
+    };
+    match std::fs::symlink_metadata(path) {
+        Err(_) => Ok(()),
+        Ok(m) if m.file_type().is_symlink() => Err(refuse(
+            "it is a symbolic link (give the path of the file it points to)",
+        )),
+        Ok(m) if m.is_dir() => Err(refuse("it is a directory")),
+        Ok(m) if !m.is_file() => Err(refuse(
+            "it is not a regular file (a device, pipe or socket)",
+        )),
+        Ok(m) if m.permissions().readonly() => Err(refuse("the existing file is read-only")),
+        Ok(_) => Ok(()),
+    }
+}
+
+/// Smallest and largest plausible extent of a knee component (mm): the largest side of the
+/// bounding box of a femoral component, insert or inlay lies well inside 5 mm - 0.5 m, while a
+/// millimetre mesh read as metres is a thousand times too large and the reverse a thousand
+/// times too small.
+pub const KNEE_EXTENT_RANGE_MM: (f64, f64) = (5.0, 500.0);
+
+/// The largest bounding-box extent of `mesh` (mm), checked against [`KNEE_EXTENT_RANGE_MM`]
+/// for a mesh read in `unit`.
+///
+/// # Errors
+/// [`GeometryError::ImplausibleSize`] outside the range (or for a mesh without vertices).
+pub fn check_knee_size(mesh: &TriMesh, unit: LengthUnit) -> Result<f64, GeometryError> {
+    let extent = mesh.bounding_box().map_or(0.0, |(lo, hi)| (hi - lo).amax());
+    let (min_mm, max_mm) = KNEE_EXTENT_RANGE_MM;
+    if (min_mm..=max_mm).contains(&extent) {
+        Ok(extent)
+    } else {
+        Err(GeometryError::ImplausibleSize {
+            extent_mm: extent,
+            unit: unit.symbol(),
+            min_mm,
+            max_mm,
+        })
+    }
 }
 
 /// Writes `mesh` as binary STL to a writer, coordinates in `unit`. The header names the unit
@@ -300,6 +380,17 @@ fn binary_size_error(bytes: &[u8]) -> Option<GeometryError> {
             ),
         }
     })
+}
+
+/// A UTF-16 byte-order mark, or `solid` spelled with a zero byte beside every letter.
+fn looks_like_utf16(bytes: &[u8]) -> bool {
+    let body = match bytes {
+        [0xFF, 0xFE, rest @ ..] | [0xFE, 0xFF, rest @ ..] => return rest.len() % 2 == 0,
+        _ => bytes,
+    };
+    body.len() >= 10
+        && (body[..10].eq_ignore_ascii_case(b"s\0o\0l\0i\0d\0")
+            || body[..10].eq_ignore_ascii_case(b"\0s\0o\0l\0i\0d"))
 }
 
 fn looks_like_text(bytes: &[u8]) -> bool {
@@ -514,6 +605,19 @@ fn clean(raw: Raw, options: &StlOptions) -> Result<(TriMesh, StlReport), Geometr
         if w[0].0 == w[1].0 {
             defect[w[1].1] = Some(Defect::Duplicate);
         }
+    }
+    let non_finite = defect
+        .iter()
+        .filter(|&&d| d == Some(Defect::NonFinite))
+        .count();
+    if options.defects == DefectPolicy::SkipRepairable
+        && let Some(first) = defect.iter().position(|&d| d == Some(Defect::NonFinite))
+    {
+        return Err(GeometryError::NonFiniteTriangles {
+            count: non_finite,
+            first,
+            triangles: n,
+        });
     }
     if options.defects == DefectPolicy::Refuse
         && let Some((index, d)) = defect

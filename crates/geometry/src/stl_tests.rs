@@ -88,7 +88,20 @@ fn defects_are_counted_and_skipped_or_refused() {
         SQUARE[1],
     ];
     let bytes = binary(b"messy", &tris);
-    let (m, r) = parse_stl(&bytes, &mm()).unwrap();
+    // By default the non-finite triangle is refused, with the count and the first index.
+    assert!(matches!(
+        parse_stl(&bytes, &mm()),
+        Err(GeometryError::NonFiniteTriangles {
+            count: 1,
+            first: 3,
+            triangles: 5
+        })
+    ));
+    let skip = StlOptions {
+        defects: DefectPolicy::Skip,
+        ..mm()
+    };
+    let (m, r) = parse_stl(&bytes, &skip).unwrap();
     assert_eq!(m.len(), 2);
     assert_eq!(
         (
@@ -314,5 +327,18 @@ proptest! {
         }
         bytes.truncate(bytes.len().saturating_sub(cut));
         let _ = parse_stl(&bytes, &mm());
+    }
+}
+
+#[test]
+fn utf16_text_is_named_as_such() {
+    let text = "solid s\nendsolid s\n";
+    let mut le: Vec<u8> = vec![0xFF, 0xFE];
+    le.extend(text.encode_utf16().flat_map(u16::to_le_bytes));
+    let mut be_no_bom: Vec<u8> = Vec::new();
+    be_no_bom.extend(text.encode_utf16().flat_map(u16::to_be_bytes));
+    for bytes in [le, be_no_bom] {
+        let e = parse_stl(&bytes, &mm()).unwrap_err().to_string();
+        assert!(e.contains("utf-16 text"), "{e}");
     }
 }

@@ -100,6 +100,7 @@ impl FemurParams {
                 ));
             }
         }
+        super::check_element_size("femur.element_size_mm", self.element_size_mm)?;
         if self.posterior_radius_mm > self.distal_radius_mm {
             return Err(GeometryError::param(
                 "femur.posterior_radius_mm",

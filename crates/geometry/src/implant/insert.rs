@@ -87,6 +87,7 @@ impl InsertParams {
                 ));
             }
         }
+        super::check_element_size("insert.element_size_mm", self.element_size_mm)?;
         for (name, v) in checks {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(GeometryError::param(

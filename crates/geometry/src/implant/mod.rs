@@ -244,6 +244,26 @@ impl Implant {
     }
 }
 
+/// Largest element size of a parametric implant (mm). A knee contact patch is some 10-20 mm
+/// across; coarser elements leave only a handful of springs under it, so the pressure
+/// distribution and the contact forces would be meaningless (at 500 mm an insert has 16
+/// triangles).
+pub const MAX_ELEMENT_SIZE_MM: f64 = 5.0;
+
+/// Refuses an element size above [`MAX_ELEMENT_SIZE_MM`] (a NaN included; the other range checks
+/// follow in the callers).
+fn check_element_size(name: &'static str, h: f64) -> Result<(), GeometryError> {
+    if h > MAX_ELEMENT_SIZE_MM || h.is_nan() {
+        return Err(GeometryError::param(
+            name,
+            format!(
+                "{h} mm is coarser than {MAX_ELEMENT_SIZE_MM} mm: a contact patch of 10-20 mm would hold only a few elements"
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 #[path = "tests.rs"]
 mod tests;
