@@ -42,10 +42,26 @@ struct ZpkC {
     k: f64,
 }
 
-/// Checks order, sampling rate and cut-off as `scipy.signal.iirfilter` does.
+/// Highest accepted filter order. Biomechanical data use orders 2-8; far above, the poles
+/// crowd the unit circle, the sections lose every digit (order 1000 gives NaN coefficients) and
+/// the design and padding grow without bound (order 10^5 runs for ever, 4e9 exhausts memory).
+pub const MAX_ORDER: usize = 64;
+
+/// Lowest accepted normalised cut-off `fc / (fs / 2)`. Below it the poles of the digital
+/// filter round onto `z = 1` in `f64` and the filter has no usable steady state.
+pub const MIN_NORMALISED_CUTOFF: f64 = 1e-6;
+
+/// Checks order, sampling rate and cut-off as `scipy.signal.iirfilter` does, and bounds the
+/// order by [`MAX_ORDER`] and the normalised cut-off from below by [`MIN_NORMALISED_CUTOFF`].
 pub(crate) fn check_design(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<(), SignalError> {
     if order == 0 {
         return Err(SignalError::ZeroOrder { order });
+    }
+    if order > MAX_ORDER {
+        return Err(SignalError::OrderTooHigh {
+            order,
+            max: MAX_ORDER,
+        });
     }
     check_fs(fs_hz)?;
     let nyquist_hz = fs_hz / 2.0;
@@ -62,6 +78,12 @@ pub(crate) fn check_design(order: usize, cutoff_hz: f64, fs_hz: f64) -> Result<(
         return Err(SignalError::InvalidCutoff {
             cutoff_hz,
             nyquist_hz,
+        });
+    }
+    if wn < MIN_NORMALISED_CUTOFF {
+        return Err(SignalError::CutoffTooLow {
+            cutoff_hz,
+            min_hz: MIN_NORMALISED_CUTOFF * nyquist_hz,
         });
     }
     Ok(())

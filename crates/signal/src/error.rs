@@ -28,6 +28,27 @@ pub enum SignalError {
         /// The order given.
         order: usize,
     },
+    /// The filter order exceeds [`crate::MAX_ORDER`].
+    #[error(
+        "filter order {order} is above the maximum {max}: such a Butterworth filter cannot be represented in f64 (data filtering uses orders 2-8)"
+    )]
+    OrderTooHigh {
+        /// The order given.
+        order: usize,
+        /// The largest accepted order.
+        max: usize,
+    },
+    /// The cut-off is so low relative to the sampling rate that the filter's poles round onto
+    /// `z = 1`; raise the cut-off or downsample first.
+    #[error(
+        "cut-off {cutoff_hz} Hz is too low for the sampling rate: below {min_hz} Hz (1e-6 of Nyquist) the filter's poles round onto z = 1"
+    )]
+    CutoffTooLow {
+        /// The cut-off given, Hz.
+        cutoff_hz: f64,
+        /// The lowest accepted cut-off at this sampling rate, Hz.
+        min_hz: f64,
+    },
     /// Winter's reading needs an even total order (a design of half that order run twice).
     #[error(
         "the zero-lag total order must be even and at least 2 (a design of half that order run forward and backward), got {order_total}"

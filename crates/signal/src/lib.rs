@@ -68,7 +68,10 @@ mod zero_lag;
 mod zpk2sos;
 
 pub use band_power::{band_power, jitter_index};
-pub use butter::{FilterKind, TransferFunction, Zpk, butter_ba, butter_sos, butter_zpk};
+pub use butter::{
+    FilterKind, MAX_ORDER, MIN_NORMALISED_CUTOFF, TransferFunction, Zpk, butter_ba, butter_sos,
+    butter_zpk,
+};
 pub use error::SignalError;
 pub use filtfilt::{FiltFiltOptions, PadType, filtfilt, sosfiltfilt, sosfiltfilt_default_pad_len};
 pub use freqz::{ba_response, sos_response};
