@@ -583,7 +583,19 @@ pub fn solve_frame_with_restarts<M: crate::solver::JointForceModel + ?Sized>(
     (first, others): (JointCoordinates, &[JointCoordinates]),
     options: &SolverOptions,
 ) -> Result<FrameSolution, ScenarioError> {
-    let mut sol = solve_frame(model, scenario, &first, options)?;
+    let mut sol = match solve_frame(model, scenario, &first, options) {
+        Ok(sol) => sol,
+        // A first start the model cannot evaluate (say the femur deeper in the insert than the
+        // contact search window) is seated like one that does not converge; if it cannot be
+        // seated, the frame fails with the model's reason.
+        Err(e) => {
+            let (seat, its) = seated(model, scenario, &first, options);
+            let Some(seat) = seat else { return Err(e) };
+            let mut retry = solve_frame(model, scenario, &seat, options)?;
+            retry.iterations += its;
+            return Ok(retry);
+        }
+    };
     let mut spent = sol.iterations;
     let mut base = first;
     for start in others {

@@ -63,4 +63,4 @@ pub use solver::{
     SolverOptions, solve_frame,
 };
 pub use spec::{ControlKind, ScenarioSpec};
-pub use spring::PowerLawSpring;
+pub use spring::{MAX_EXPONENT, PowerLawSpring};

@@ -19,13 +19,17 @@ use crate::control::{Control, FrameTargets, Preset, Scenario};
 use crate::error::ScenarioError;
 use crate::spring::{LDCS_EXPONENT, PowerLawSpring};
 
-fn ldcs_exponent() -> f64 {
-    LDCS_EXPONENT
-}
-
 /// How one DOF is controlled, before a frame supplies the values.
+///
+/// Reading one refuses keys the kind does not use (serde's `deny_unknown_fields` does not
+/// reach the unit variants of an internally tagged enum, so the check is done here).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(tag = "control", rename_all = "kebab-case", deny_unknown_fields)]
+#[serde(
+    tag = "control",
+    rename_all = "kebab-case",
+    deny_unknown_fields,
+    try_from = "RawControl"
+)]
 pub enum ControlKind {
     /// Prescribed at the frame's measured coordinate.
     Displacement,
@@ -41,13 +45,67 @@ pub enum ControlKind {
         /// Bound (mm or deg).
         bound: f64,
         /// Exponent `m` of `F = k |D/a|^m D`.
-        #[serde(default = "ldcs_exponent")]
         exponent: f64,
     },
     /// No load.
     Free,
     /// Held at the previous frame's value.
     Fixed,
+}
+
+/// A DOF's table as written in a scenario file, checked into a [`ControlKind`].
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawControl {
+    control: String,
+    stiffness: Option<f64>,
+    bound: Option<f64>,
+    exponent: Option<f64>,
+}
+
+impl TryFrom<RawControl> for ControlKind {
+    type Error = String;
+
+    fn try_from(r: RawControl) -> Result<Self, String> {
+        let simple = match r.control.as_str() {
+            "displacement" => Some(ControlKind::Displacement),
+            "load" => Some(ControlKind::Load),
+            "free" => Some(ControlKind::Free),
+            "fixed" => Some(ControlKind::Fixed),
+            "tracked" => None,
+            other => {
+                return Err(format!(
+                    "unknown control {other:?}, expected one of displacement, load, tracked, free, fixed"
+                ));
+            }
+        };
+        if let Some(kind) = simple {
+            for (key, v) in [
+                ("stiffness", r.stiffness),
+                ("bound", r.bound),
+                ("exponent", r.exponent),
+            ] {
+                if v.is_some() {
+                    return Err(format!(
+                        "key `{key}` does not apply to control {:?} (only to \"tracked\")",
+                        r.control
+                    ));
+                }
+            }
+            return Ok(kind);
+        }
+        let (Some(stiffness), Some(bound)) = (r.stiffness, r.bound) else {
+            return Err("control \"tracked\" needs `stiffness` and `bound`".into());
+        };
+        let exponent = r.exponent.unwrap_or(LDCS_EXPONENT);
+        // The spring's own checks, at reading time so that the error points at the file.
+        PowerLawSpring::new(stiffness, bound, exponent).map_err(|e| e.to_string())?;
+        Ok(ControlKind::Tracked {
+            stiffness,
+            bound,
+            exponent,
+        })
+    }
 }
 
 impl ControlKind {

@@ -39,11 +39,16 @@ pub struct PowerLawSpring {
     exponent: f64,
 }
 
+/// Largest accepted spring exponent. At `m = 20` a deviation of ten bounds already gives
+/// `|D/a|^m = 1e20`; the LDCS exponent is 7. Beyond it `powf` overflows to infinity within the
+/// deviations a solver's trial steps reach, and the Newton iteration stalls.
+pub const MAX_EXPONENT: f64 = 20.0;
+
 impl PowerLawSpring {
     /// A spring of stiffness `stiffness` at the deviation `bound`, with exponent `exponent`.
     ///
     /// `stiffness >= 0` (N/mm or N*mm/rad), `bound > 0` (mm or rad), `exponent >= 0`
-    /// (0 gives a linear spring); all finite.
+    /// (0 gives a linear spring) and at most [`MAX_EXPONENT`]; all finite.
     pub fn new(stiffness: f64, bound: f64, exponent: f64) -> Result<Self, ScenarioError> {
         if !(stiffness.is_finite() && stiffness >= 0.0) {
             return Err(ScenarioError::InvalidParameter {
@@ -59,11 +64,11 @@ impl PowerLawSpring {
                 reason: "must be finite and positive",
             });
         }
-        if !(exponent.is_finite() && exponent >= 0.0) {
+        if !(exponent >= 0.0 && exponent <= MAX_EXPONENT) {
             return Err(ScenarioError::InvalidParameter {
                 name: "spring exponent",
                 value: exponent,
-                reason: "must be finite and non-negative",
+                reason: "must lie in [0, 20]: steeper springs overflow (|D/a|^m reaches infinity at moderate deviations) and give the solver no usable gradient",
             });
         }
         Ok(Self {
