@@ -19,16 +19,22 @@ struct Cli {
 #[derive(Subcommand, Debug)]
 enum Command {
     /// Low-pass filter every numeric column of a CSV file (Butterworth; cut-off in Hz).
+    #[command(allow_negative_numbers = true)]
     Filter(cmd::filter::Args),
     /// Power spectral density of every numeric column of a CSV file (PSD in unit^2/Hz).
+    #[command(allow_negative_numbers = true)]
     Psd(cmd::psd::Args),
     /// Generate parametric implant meshes or report statistics of an STL mesh (mm).
+    #[command(allow_negative_numbers = true)]
     Mesh(cmd::mesh::Args),
     /// Evaluate elastic-foundation contact at one pose (N, N*m, mm, MPa).
+    #[command(allow_negative_numbers = true)]
     Contact(cmd::contact::Args),
     /// Blankevoort 1991 ligament force at given lengths (N, mm).
+    #[command(allow_negative_numbers = true)]
     Ligament(cmd::ligament::Args),
     /// Simulate a trial under a control scenario (lc, dc, ldcs or a scenario file).
+    #[command(allow_negative_numbers = true)]
     Simulate(cmd::simulate::Args),
 }
 
@@ -45,7 +51,19 @@ fn main() -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("arthro: error: {e:#}");
+            // The chain of causes, each once: a cause whose text its parent already shows
+            // (an I/O error quoted in the message above it) is not repeated.
+            let mut message = String::new();
+            for cause in e.chain() {
+                let text = cause.to_string();
+                if !message.contains(&text) {
+                    if !message.is_empty() {
+                        message.push_str(": ");
+                    }
+                    message.push_str(&text);
+                }
+            }
+            eprintln!("arthro: error: {message}");
             std::process::ExitCode::FAILURE
         }
     }

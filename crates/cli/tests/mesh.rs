@@ -142,9 +142,11 @@ fn mesh_stats_json_has_exactly_the_documented_keys() {
             "bbox_min_mm",
             "boundary_edges",
             "degenerate_skipped",
+            "duplicate_skipped",
             "edge_max_mm",
             "edge_mean_mm",
             "edge_min_mm",
+            "non_finite_skipped",
             "triangles",
             "vertices"
         ]

@@ -47,6 +47,10 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Accept meshes whose largest bounding-box extent lies outside 5 mm - 0.5 m (by default
+    /// such a size means the wrong --units and is refused).
+    #[arg(long)]
+    allow_any_size: bool,
 }
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug)]
@@ -59,8 +63,20 @@ enum LawArg {
 /// Parses `fe=0,aa=0,ie=0,ml=0,ap=0,si=0` (degrees, mm); missing keys are 0.
 fn parse_pose(s: &str) -> anyhow::Result<JointCoordinates> {
     let mut v = [0.0f64; 6];
+    let mut seen = [false; 6];
     let keys = ["fe", "aa", "ie", "ml", "ap", "si"];
-    for part in s.split(',').map(str::trim).filter(|p| !p.is_empty()) {
+    if s.trim().is_empty() {
+        return Ok(JointCoordinates::from_degrees_mm(
+            0.0, 0.0, 0.0, 0.0, 0.0, 0.0,
+        ));
+    }
+    for (n, part) in s.split(',').map(str::trim).enumerate() {
+        if part.is_empty() {
+            bail!(
+                "pose entry {} of {s:?} is empty; give key=value entries separated by single commas",
+                n + 1
+            );
+        }
         let (k, x) = part
             .split_once('=')
             .with_context(|| format!("pose entry {part:?} is not key=value"))?;
@@ -69,6 +85,9 @@ fn parse_pose(s: &str) -> anyhow::Result<JointCoordinates> {
             .iter()
             .position(|&name| name == k)
             .with_context(|| format!("unknown pose key {k:?}; use fe, aa, ie, ml, ap, si"))?;
+        if std::mem::replace(&mut seen[i], true) {
+            bail!("pose key {k} is given twice in {s:?}; give each key once");
+        }
         v[i] = x
             .trim()
             .parse()
@@ -91,9 +110,25 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         .with_context(|| format!("reading the femur {}", args.femur.display()))?;
     let (insert, _) = read_stl(&args.insert, &opts)
         .with_context(|| format!("reading the insert {}", args.insert.display()))?;
+    super::input::check_mesh_size(&femur, unit, &args.femur, args.allow_any_size)?;
+    super::input::check_mesh_size(&insert, unit, &args.insert, args.allow_any_size)?;
     let mut layer = InsertLayer::new(&insert, Thickness::Uniform(args.thickness))
         .with_context(|| format!("insert {}", args.insert.display()))?;
-    if layer.orient_toward(&Vector3::z()) {
+    let o = layer.orient_toward(&Vector3::z());
+    if o.conflicts > 0 {
+        bail!(
+            "insert {}: the winding cannot be made consistent across {} shared edge(s) (a non-orientable surface); repair the mesh",
+            args.insert.display(),
+            o.conflicts
+        );
+    }
+    if o.rewound > 0 {
+        eprintln!(
+            "arthro: note: {} insert triangle(s) were wound against their neighbours; turned to agree with them",
+            o.rewound
+        );
+    }
+    if o.flipped > o.rewound {
         eprintln!("arthro: note: insert normals pointed down; flipped toward +z (the femur)");
     }
     let surface =
@@ -137,6 +172,16 @@ fn report<L: PressureLaw>(
     json: bool,
 ) -> anyhow::Result<()> {
     let r = model.evaluate(&q.to_pose(), &mut model.new_cache())?;
+    let finite = r.force.iter().chain(r.moment.iter()).all(|x| x.is_finite())
+        && r.total.peak_pressure.is_finite()
+        && r.energy.is_finite();
+    if !finite {
+        bail!(
+            "the contact force or pressure overflows to a non-finite value (force {:?} N, peak {} MPa): --modulus, --thickness or --window are out of any physical range",
+            r.force.as_slice(),
+            r.total.peak_pressure
+        );
+    }
     if let Some(f) = r.failures.first() {
         bail!(
             "{} insert elements could not be evaluated (first: element {}: {}); reduce the interpenetration",

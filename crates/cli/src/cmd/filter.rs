@@ -66,6 +66,20 @@ pub(crate) fn sampling_rate(
         if !(fs.is_finite() && fs > 0.0) {
             anyhow::bail!("invalid --fs {fs}: the sampling rate must be a positive number of Hz");
         }
+        // A given rate still needs samples in time order: filtering a shuffled or repeated
+        // time column would silently mix samples.
+        if let Some(t) = table.column(TIME_COLUMN)
+            && let Some(i) = t.windows(2).position(|w| !(w[1] > w[0]))
+        {
+            anyhow::bail!(
+                "{}: `{TIME_COLUMN}` does not increase between data rows {} and {} ({} s then {} s); sort the samples, drop repeated ones, or remove the column",
+                path.display(),
+                i + 1,
+                i + 2,
+                t[i],
+                t[i + 1]
+            );
+        }
         return Ok(fs);
     }
     let file = path.display();
@@ -101,6 +115,7 @@ pub(crate) fn sampling_rate(
 
 /// Runs `arthro filter`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::input::check_output(&args.output, &[&args.input])?;
     let table = NumericTable::read_csv(&args.input)?;
     let file = args.input.display();
     let fs = sampling_rate(&table, args.fs, &args.input)?;

@@ -63,7 +63,15 @@ fn table(args: &Args) -> anyhow::Result<Table> {
         let strain = length / args.slack_length - 1.0;
         t.length_mm.push(length);
         t.strain.push(strain);
-        t.force_n.push(law.spring_force(strain));
+        let force = law.spring_force(strain);
+        if !force.is_finite() {
+            anyhow::bail!(
+                "the force at length {length} mm (position {} of --lengths) overflows to {force} with --stiffness {}: the parameters are out of any physical range",
+                i + 1,
+                args.stiffness
+            );
+        }
+        t.force_n.push(force);
     }
     Ok(t)
 }

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use arthro_geometry::implant::{Compartment, Implant, ImplantParams, Preset};
-use arthro_geometry::{LengthUnit, MeshStats, StlOptions, read_stl, write_stl};
+use arthro_geometry::{DefectPolicy, LengthUnit, MeshStats, StlOptions, read_stl, write_stl};
 
 /// Arguments of `arthro mesh`.
 #[derive(clap::Args, Debug)]
@@ -106,11 +106,10 @@ fn implant(a: ImplantArgs) -> anyhow::Result<()> {
         insert_triangles: imp.insert().len(),
     };
     let json_path = a.out_dir.join("implant.json");
-    std::fs::write(&json_path, serde_json::to_string_pretty(&json)? + "\n")
-        .with_context(|| format!("writing {}", json_path.display()))?;
+    let text = serde_json::to_string_pretty(&json)? + "\n";
+    arthro_data::write_atomic(&json_path, |w| w.write_all(text.as_bytes()))?;
     let csv_path = a.out_dir.join("insert_elements.csv");
-    let mut w = csv::Writer::from_path(&csv_path)
-        .with_context(|| format!("writing {}", csv_path.display()))?;
+    let mut w = csv::Writer::from_writer(Vec::new());
     w.write_record(["triangle", "compartment", "thickness_mm", "area_mm2"])?;
     for (t, (c, th)) in imp
         .insert_compartments()
@@ -129,8 +128,8 @@ fn implant(a: ImplantArgs) -> anyhow::Result<()> {
             imp.insert().area(t).to_string(),
         ])?;
     }
-    w.flush()
-        .with_context(|| format!("writing {}", csv_path.display()))?;
+    let bytes = w.into_inner().map_err(|e| anyhow::anyhow!("{e}"))?;
+    arthro_data::write_atomic(&csv_path, |w| w.write_all(&bytes))?;
     println!(
         "{}: femur {} triangles, insert {} triangles, contact height si = {} mm; wrote {}",
         preset.name(),
@@ -147,9 +146,14 @@ fn stats(a: StatsArgs) -> anyhow::Result<()> {
         UnitArg::M => LengthUnit::Metre,
         UnitArg::Mm => LengthUnit::Millimetre,
     };
-    let (mesh, report) = read_stl(&a.file, &StlOptions::new(unit))
-        .with_context(|| format!("reading {}", a.file.display()))?;
-    let s = MeshStats::of(&mesh, report.degenerate_skipped)
+    // Statistics report what a file holds: every defective triangle is skipped and counted.
+    let options = StlOptions {
+        defects: DefectPolicy::Skip,
+        ..StlOptions::new(unit)
+    };
+    let (mesh, report) =
+        read_stl(&a.file, &options).with_context(|| format!("reading {}", a.file.display()))?;
+    let s = MeshStats::of_read(&mesh, &report)
         .with_context(|| format!("statistics of {}", a.file.display()))?;
     if a.json {
         println!("{}", serde_json::to_string(&s)?);

@@ -2,6 +2,7 @@
 
 pub mod contact;
 pub mod filter;
+pub mod input;
 pub mod ligament;
 pub mod mesh;
 pub mod psd;

@@ -46,6 +46,7 @@ pub struct Args {
 
 /// Runs `arthro psd`.
 pub fn run(args: Args) -> anyhow::Result<()> {
+    super::input::check_output(&args.output, &[&args.input])?;
     let table = NumericTable::read_csv(&args.input)?;
     let file = args.input.display();
     let fs = sampling_rate(&table, args.fs, &args.input)?;

@@ -38,6 +38,10 @@ pub struct Args {
     /// Output trial (CSV), written atomically.
     #[arg(short = 'o', long, value_name = "OUT.csv")]
     output: PathBuf,
+    /// Accept STL meshes whose largest bounding-box extent lies outside 5 mm - 0.5 m (by
+    /// default such a size means the wrong `unit` in the model file and is refused).
+    #[arg(long)]
+    allow_any_size: bool,
 }
 
 /// The model file.
@@ -174,7 +178,10 @@ fn law(spec: &LawSpec) -> anyhow::Result<DynLaw> {
 
 /// Builds the joint model and the optional start of a model file; paths are relative to the
 /// file's folder.
-fn load_model(path: &Path) -> anyhow::Result<(JointModel<DynLaw>, Option<JointCoordinates>)> {
+fn load_model(
+    path: &Path,
+    allow_any_size: bool,
+) -> anyhow::Result<(JointModel<DynLaw>, Option<JointCoordinates>)> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading the model file {}", path.display()))?;
     let file: ModelFile =
@@ -218,6 +225,13 @@ fn load_model(path: &Path) -> anyhow::Result<(JointModel<DynLaw>, Option<JointCo
                 .with_context(|| format!("reading the femur {}", femur_path.display()))?;
             let (insert, _) = read_stl(&insert_path, &opts)
                 .with_context(|| format!("reading the insert {}", insert_path.display()))?;
+            let size = |mesh, p: &Path| {
+                super::input::check_mesh_size(mesh, unit, p, allow_any_size).with_context(|| {
+                    format!("{}: [implant] unit = {:?}", path.display(), unit.symbol())
+                })
+            };
+            size(&femur, &femur_path)?;
+            size(&insert, &insert_path)?;
             JointModel::from_meshes(&femur, &insert, *insert_thickness_mm, law)?
         }
     };
@@ -248,6 +262,15 @@ fn load_model(path: &Path) -> anyhow::Result<(JointModel<DynLaw>, Option<JointCo
         }
         .with_context(what)?;
         model = model.with_ligament(l.name.clone(), ligament)?;
+    }
+    if let Some(s) = &file.start {
+        let values = [s.fe_deg, s.aa_deg, s.ie_deg, s.ml_mm, s.ap_mm, s.si_mm];
+        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+            bail!(
+                "{}: [start] holds the non-finite value {v}; every start value must be a finite number",
+                path.display()
+            );
+        }
     }
     Ok((model, file.start.map(|s| s.coordinates())))
 }
@@ -280,7 +303,12 @@ const ODD_OUTPUTS: [&str; 4] = [
 
 /// Runs `arthro simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
-    let (model, start) = load_model(&args.model)?;
+    // Check the output before the run, not after it.
+    super::input::check_output(
+        &args.output,
+        &[&args.model, &args.trial, Path::new(&args.scenario)],
+    )?;
+    let (model, start) = load_model(&args.model, args.allow_any_size)?;
     let scenario = load_scenario(&args.scenario)?;
     let input = Trial::read_csv(&args.trial)
         .with_context(|| format!("reading the trial {}", args.trial.display()))?;
