@@ -7,11 +7,13 @@
 //! or a truncated body, reported with the byte offset where it goes wrong.
 //!
 //! Real CAD exports are messy, so after reading, the triangles are cleaned:
-//! vertices are welded ([`crate::weld::weld_points`], exact by default); triangles with a
-//! non-finite coordinate, degenerate triangles ([`crate::mesh::is_degenerate`]) and duplicate
-//! triangles (the same three welded vertices as an earlier triangle, in any order) are skipped
-//! and counted in the [`StlReport`], or refused with [`GeometryError::StlDefect`] naming the
-//! first defective triangle in file order under [`DefectPolicy::Refuse`]. Facet normals stored in the file are ignored: the normal follows
+//! vertices are welded ([`crate::weld::weld_points`], exact by default); degenerate triangles
+//! ([`crate::mesh::is_degenerate`]) and duplicate triangles (the same three welded vertices as
+//! an earlier triangle, in any order) are skipped and counted in the [`StlReport`]; triangles
+//! with a non-finite coordinate are refused ([`GeometryError::NonFiniteTriangles`], with their
+//! count and the first index) unless [`DefectPolicy::Skip`] skips them too; under
+//! [`DefectPolicy::Refuse`] the first defective triangle in file order is refused with
+//! [`GeometryError::StlDefect`]. Facet normals stored in the file are ignored: the normal follows
 //! the winding, as everywhere in this crate; disagreements are counted.
 //!
 //! Reference: the STL format as documented by Burns, *Automated Fabrication* (1993), ch. 6

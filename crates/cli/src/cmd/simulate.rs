@@ -350,3 +350,45 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         args.output.display()
     )
 }
+
+/// Property-based fuzzing of the model-file reader: random and mutated model files never panic
+/// when parsed and their law built. CI runs proptest's default 256 cases; the long run is
+/// `PROPTEST_CASES=100000 cargo test --release -p arthro-cli --bin arthro model_file`.
+#[cfg(test)]
+mod fuzz {
+    use proptest::prelude::*;
+
+    const SEED: &str = "[implant]\nkind = \"stl\"\nfemur = \"femur.stl\"\ninsert = \"insert.stl\"\nunit = \"mm\"\ninsert_thickness_mm = 6.0\n\n[law]\nkind = \"linear\"\nmodulus_MPa = 463.0\npoisson = 0.46\n\n[contact]\nwindow_mm = 3.0\n\n[start]\nsi_mm = 37.2\n\n[[ligament]]\nname = \"MCL\"\nstiffness_N = 2000.0\ntransition_strain = 0.06\nfemoral_point_mm = [-40.0, 0.0, 0.0]\ntibial_point_mm = [-38.0, -5.0, -30.0]\nreference_strain = 0.02\n";
+
+    fn parse(text: &str) {
+        if let Ok(file) = toml::from_str::<super::ModelFile>(text) {
+            let _ = super::law(&file.law);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn model_file_random_text(text in "\\PC{0,200}") {
+            parse(&text);
+        }
+
+        #[test]
+        fn model_file_mutated(edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..8)) {
+            let mut bytes = SEED.as_bytes().to_vec();
+            for (kind, pos, b) in edits {
+                let n = bytes.len();
+                let at = pos % (n + 1);
+                match kind % 4 {
+                    0 if at < n => bytes[at] = b,
+                    1 => bytes.insert(at, b),
+                    2 if at < n => {
+                        bytes.remove(at);
+                    }
+                    3 => bytes.truncate(at),
+                    _ => {}
+                }
+            }
+            parse(&String::from_utf8_lossy(&bytes));
+        }
+    }
+}
