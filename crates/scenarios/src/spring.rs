@@ -64,7 +64,7 @@ impl PowerLawSpring {
                 reason: "must be finite and positive",
             });
         }
-        if !(exponent >= 0.0 && exponent <= MAX_EXPONENT) {
+        if !(0.0..=MAX_EXPONENT).contains(&exponent) {
             return Err(ScenarioError::InvalidParameter {
                 name: "spring exponent",
                 value: exponent,

@@ -69,7 +69,9 @@ pub(crate) fn sampling_rate(
         // A given rate still needs samples in time order: filtering a shuffled or repeated
         // time column would silently mix samples.
         if let Some(t) = table.column(TIME_COLUMN)
-            && let Some(i) = t.windows(2).position(|w| !(w[1] > w[0]))
+            && let Some(i) = t
+                .windows(2)
+                .position(|w| w[1].partial_cmp(&w[0]) != Some(std::cmp::Ordering::Greater))
         {
             anyhow::bail!(
                 "{}: `{TIME_COLUMN}` does not increase between data rows {} and {} ({} s then {} s); sort the samples, drop repeated ones, or remove the column",
