@@ -1,0 +1,52 @@
+//! The hot paths of arthro-musculo on lenhart2015 (skipped with a message where the shared data
+//! is absent): posing the model, and all 120 paths' lengths with their moment arms about the
+//! six knee coordinates at one pose (straight segments; wrapping is wired in separately).
+//!
+//! Run: `cargo bench -p arthro-musculo --bench musculo`.
+
+use std::hint::black_box;
+use std::path::PathBuf;
+
+use arthro_musculo::path::length_and_moment_arms;
+use arthro_musculo::{Kinematics, Straight, read_model};
+use criterion::{Criterion, criterion_group, criterion_main};
+
+fn bench_paths(c: &mut Criterion) {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
+    if !path.exists() {
+        println!("{} is absent: nothing to benchmark", path.display());
+        return;
+    }
+    let model = read_model(&path).expect("lenhart2015 reads");
+    let mut q = model.default_coordinates();
+    let knee: Vec<usize> = [
+        "knee_flex_r",
+        "knee_add_r",
+        "knee_rot_r",
+        "knee_tx_r",
+        "knee_ty_r",
+        "knee_tz_r",
+    ]
+    .iter()
+    .map(|n| model.coordinate_index(n).expect("a knee coordinate"))
+    .collect();
+    q[knee[0]] = 0.6;
+    c.bench_function("pose lenhart2015", |b| {
+        b.iter(|| Kinematics::new(black_box(&model), black_box(&q)).expect("poses"))
+    });
+    c.bench_function("120 path lengths + 6 knee moment arms", |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+            let mut total = 0.0;
+            for p in &model.paths {
+                let (eval, arms) = length_and_moment_arms(&kin, p, &knee, &Straight);
+                total += eval.length + arms[0];
+            }
+            total
+        })
+    });
+}
+
+criterion_group!(benches, bench_paths);
+criterion_main!(benches);

@@ -1,0 +1,244 @@
+//! Multibody kinematics with OpenSim's joint conventions: the pose of every body from the
+//! coordinates, point Jacobians, and body velocities and accelerations.
+//!
+//! A joint places its child frame `M` relative to its parent frame `F`; the child body `B`
+//! follows from the child frame's offset: `X_GB = X_GF X_FM(q) X_BM^-1`. A `CustomJoint`'s
+//! `X_FM` is the rotation `R(a1, f1) R(a2, f2) R(a3, f3)` (each axis carried by the rotations
+//! before it: a body-fixed sequence) and the translation `sum t_i f_{3+i}` along axes fixed in
+//! `F` (Simbody's `MobilizedBody::FunctionBased`, which OpenSim's `CustomJoint` builds). A
+//! `PinJoint` rotates about the common z axis.
+
+use nalgebra::{Isometry3, Matrix3xX, Translation3, UnitQuaternion, Vector3};
+
+use crate::error::{MusculoError, Result};
+use crate::model::{JointKind, Model};
+
+/// The motion a joint's coordinate gives its child frame, per unit rate, in ground: angular
+/// velocity (rad per unit) and velocity of the child frame's origin (m per unit).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointColumn {
+    /// The coordinate.
+    pub coordinate: usize,
+    /// Angular velocity per unit coordinate rate, ground frame.
+    pub omega: Vector3<f64>,
+    /// Velocity of the child frame's origin per unit coordinate rate, ground frame.
+    pub velocity: Vector3<f64>,
+}
+
+/// The pose of every body at one set of coordinates, with the joints' Jacobian columns.
+#[derive(Debug, Clone)]
+pub struct Kinematics<'m> {
+    model: &'m Model,
+    q: Vec<f64>,
+    body_pose: Vec<Isometry3<f64>>,
+    /// Per joint: the child frame's origin in ground and the columns of its coordinates.
+    joint_origin: Vec<Vector3<f64>>,
+    joint_columns: Vec<Vec<JointColumn>>,
+    /// Per body: the joints from it to the ground.
+    chains: Vec<Vec<usize>>,
+}
+
+/// A joint's relative transform and its rates at `q`.
+pub(crate) struct JointLocal {
+    pub x_fm: Isometry3<f64>,
+    /// Per coordinate of the joint: (coordinate, angular velocity, origin velocity) in `F`.
+    pub columns: Vec<(usize, Vector3<f64>, Vector3<f64>)>,
+}
+
+fn rotation(axis: &Vector3<f64>, angle: f64) -> UnitQuaternion<f64> {
+    UnitQuaternion::from_scaled_axis(axis * angle)
+}
+
+/// `X_FM` of joint `j` and its per-coordinate rates.
+pub(crate) fn joint_local(model: &Model, j: usize, q: &[f64]) -> JointLocal {
+    let joint = &model.joints[j];
+    match &joint.kind {
+        JointKind::Weld => JointLocal {
+            x_fm: Isometry3::identity(),
+            columns: Vec::new(),
+        },
+        JointKind::Pin => {
+            let c = joint.coordinates[0];
+            JointLocal {
+                x_fm: Isometry3::from_parts(
+                    Translation3::identity(),
+                    rotation(&Vector3::z(), q[c]),
+                ),
+                columns: vec![(c, Vector3::z(), Vector3::zeros())],
+            }
+        }
+        JointKind::Custom(axes) => {
+            let mut r = UnitQuaternion::identity();
+            let mut p = Vector3::zeros();
+            let mut columns: Vec<(usize, Vector3<f64>, Vector3<f64>)> = joint
+                .coordinates
+                .iter()
+                .map(|&c| (c, Vector3::zeros(), Vector3::zeros()))
+                .collect();
+            for (i, a) in axes.iter().enumerate() {
+                let x = a.coordinate.map_or(0.0, |c| q[c]);
+                let (f, df, _) = a.function.eval(x);
+                let carried = r * a.axis;
+                if i < 3 {
+                    r *= rotation(&a.axis, f);
+                } else {
+                    p += a.axis * f;
+                }
+                if let Some(c) = a.coordinate
+                    && let Some(col) = columns.iter_mut().find(|col| col.0 == c)
+                {
+                    if i < 3 {
+                        col.1 += carried * df;
+                    } else {
+                        col.2 += a.axis * df;
+                    }
+                }
+            }
+            JointLocal {
+                x_fm: Isometry3::from_parts(Translation3::from(p), r),
+                columns,
+            }
+        }
+    }
+}
+
+impl<'m> Kinematics<'m> {
+    /// Poses every body at coordinates `q` (one value per [`Model::coordinates`], radians or
+    /// metres).
+    ///
+    /// # Errors
+    /// [`MusculoError::InvalidInput`] if `q` has the wrong length or a non-finite value.
+    pub fn new(model: &'m Model, q: &[f64]) -> Result<Self> {
+        if q.len() != model.coordinates.len() {
+            return Err(MusculoError::InvalidInput(format!(
+                "{} coordinate values for a model with {} coordinates",
+                q.len(),
+                model.coordinates.len()
+            )));
+        }
+        if let Some(i) = q.iter().position(|v| !v.is_finite()) {
+            return Err(MusculoError::InvalidInput(format!(
+                "coordinate `{}` is not finite ({})",
+                model.coordinates[i].name, q[i]
+            )));
+        }
+        let nb = model.bodies.len();
+        let mut body_pose = vec![Isometry3::identity(); nb];
+        let mut joint_origin = vec![Vector3::zeros(); model.joints.len()];
+        let mut joint_columns = Vec::with_capacity(model.joints.len());
+        for (j, joint) in model.joints.iter().enumerate() {
+            let pf = &model.frames[joint.parent_frame];
+            let cf = &model.frames[joint.child_frame];
+            let x_gf = body_pose[pf.body] * pf.in_body;
+            let local = joint_local(model, j, q);
+            let x_gm = x_gf * local.x_fm;
+            body_pose[cf.body] = x_gm * cf.in_body.inverse();
+            joint_origin[j] = x_gm.translation.vector;
+            joint_columns.push(
+                local
+                    .columns
+                    .into_iter()
+                    .map(|(c, w, v)| JointColumn {
+                        coordinate: c,
+                        omega: x_gf.rotation * w,
+                        velocity: x_gf.rotation * v,
+                    })
+                    .collect(),
+            );
+        }
+        let mut chains = vec![Vec::new(); nb];
+        for (b, chain) in chains.iter_mut().enumerate() {
+            let mut body = b;
+            while let Some(j) = model.joint_of_body(body) {
+                chain.push(j);
+                body = model.frames[model.joints[j].parent_frame].body;
+            }
+        }
+        Ok(Self {
+            model,
+            q: q.to_vec(),
+            body_pose,
+            joint_origin,
+            joint_columns,
+            chains,
+        })
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'m Model {
+        self.model
+    }
+
+    /// The coordinates this pose was computed at.
+    pub fn coordinates(&self) -> &[f64] {
+        &self.q
+    }
+
+    /// The pose of body `b` in ground (`X_GB`, metres).
+    pub fn body_pose(&self, b: usize) -> &Isometry3<f64> {
+        &self.body_pose[b]
+    }
+
+    /// The pose of frame `f` in ground.
+    pub fn frame_pose(&self, f: usize) -> Isometry3<f64> {
+        let fr = &self.model.frames[f];
+        self.body_pose[fr.body] * fr.in_body
+    }
+
+    /// A point given in frame `f` (m), in ground (m).
+    pub fn point_in_ground(&self, f: usize, location: &Vector3<f64>) -> Vector3<f64> {
+        (self.frame_pose(f) * nalgebra::Point3::from(*location)).coords
+    }
+
+    /// The joints between body `b` and the ground, child first.
+    pub fn chain(&self, b: usize) -> &[usize] {
+        &self.chains[b]
+    }
+
+    /// The columns of joint `j` (angular and origin velocity per unit rate of each of its
+    /// coordinates, ground frame).
+    pub fn joint_columns(&self, j: usize) -> &[JointColumn] {
+        &self.joint_columns[j]
+    }
+
+    /// `d p / d q_c` of the ground point `p` fixed to body `b`, for the coordinate `c`
+    /// (m per unit of the coordinate); zero for coordinates that do not move the body.
+    pub fn point_velocity_column(&self, b: usize, p: &Vector3<f64>, c: usize) -> Vector3<f64> {
+        let j = self.model.coordinates[c].joint;
+        if !self.chains[b].contains(&j) {
+            return Vector3::zeros();
+        }
+        self.joint_columns[j]
+            .iter()
+            .filter(|col| col.coordinate == c)
+            .map(|col| col.omega.cross(&(p - self.joint_origin[j])) + col.velocity)
+            .sum()
+    }
+
+    /// The Jacobian `d p / d q` (3 x coordinates) of a point given in frame `f` (m).
+    pub fn point_jacobian(&self, f: usize, location: &Vector3<f64>) -> Matrix3xX<f64> {
+        let b = self.model.frames[f].body;
+        let p = self.point_in_ground(f, location);
+        let mut jac = Matrix3xX::zeros(self.q.len());
+        for &j in &self.chains[b] {
+            for col in &self.joint_columns[j] {
+                let v = col.omega.cross(&(p - self.joint_origin[j])) + col.velocity;
+                let mut c = jac.column_mut(col.coordinate);
+                c += v;
+            }
+        }
+        jac
+    }
+
+    /// The angular-velocity Jacobian `d omega / d q_dot` (3 x coordinates) of body `b`.
+    pub fn angular_jacobian(&self, b: usize) -> Matrix3xX<f64> {
+        let mut jac = Matrix3xX::zeros(self.q.len());
+        for &j in &self.chains[b] {
+            for col in &self.joint_columns[j] {
+                let mut c = jac.column_mut(col.coordinate);
+                c += col.omega;
+            }
+        }
+        jac
+    }
+}

@@ -1,0 +1,46 @@
+//! OpenSim musculoskeletal models in Rust: the `.osim` reader, multibody kinematics (body poses,
+//! velocities, accelerations, point Jacobians), muscle and ligament path lengths and moment arms,
+//! and inverse dynamics, checked against OpenSim 4.6.
+//!
+//! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
+//! of arthro works in millimetres, and the conversion happens where this crate hands geometry to
+//! the contact crate (`docs/conventions.md`).
+//!
+//! ```
+//! use arthro_musculo::{Kinematics, parse_model};
+//! let osim = r#"<OpenSimDocument Version="40000"><Model name="arm">
+//!   <BodySet><objects>
+//!     <Body name="forearm"><mass>1</mass><mass_center>0 -0.2 0</mass_center>
+//!       <inertia>0.01 0.001 0.01 0 0 0</inertia></Body>
+//!   </objects></BodySet>
+//!   <JointSet><objects>
+//!     <PinJoint name="elbow">
+//!       <socket_parent_frame>/ground</socket_parent_frame>
+//!       <socket_child_frame>/bodyset/forearm</socket_child_frame>
+//!       <coordinates><Coordinate name="flex"><range>0 2.5</range></Coordinate></coordinates>
+//!     </PinJoint>
+//!   </objects></JointSet>
+//! </Model></OpenSimDocument>"#;
+//! let model = parse_model(osim, std::path::Path::new("arm.osim"))?;
+//! let kin = Kinematics::new(&model, &[std::f64::consts::FRAC_PI_2])?;
+//! // The forearm's -y axis points along +x of the ground after a quarter turn about z.
+//! let tip = kin.point_in_ground(1, &nalgebra::Vector3::new(0.0, -0.3, 0.0));
+//! assert!((tip - nalgebra::Vector3::new(0.3, 0.0, 0.0)).norm() < 1e-12);
+//! # Ok::<(), arthro_musculo::MusculoError>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod error;
+pub mod function;
+pub mod model;
+pub mod osim;
+
+pub use error::{MusculoError, Result};
+pub use function::{Function, SimmSpline};
+pub use model::Model;
+pub use osim::{parse_model, read_model};
+pub mod kinematics;
+pub mod path;
+
+pub use kinematics::Kinematics;
+pub use path::{PathEval, Straight, WrapContact, WrapSolver};

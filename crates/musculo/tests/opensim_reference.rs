@@ -1,0 +1,275 @@
+//! arthro-musculo against OpenSim 4.6: reference vectors written by
+//! `scripts/opensim_reference.py` into `reference/`.
+//!
+//! The lenhart2015 tests read the model from `../shared/data/models/lenhart2015/` and skip with
+//! a printed reason when it is absent; the function and tiny-model tests need only `reference/`.
+
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+use arthro_musculo::path::length_and_moment_arms;
+use arthro_musculo::{Function, Kinematics, SimmSpline, Straight, read_model};
+use nalgebra::Vector3;
+
+fn reference(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("reference")
+        .join(name)
+}
+
+fn lenhart() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "skipped: {} is absent (needs the shared data beside the repo)",
+            p.display()
+        );
+        None
+    }
+}
+
+/// A CSV file as its header and rows of strings.
+fn csv(name: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let text = std::fs::read_to_string(reference(name)).unwrap();
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .filter(|l| !l.is_empty())
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    (header, rows)
+}
+
+fn num(s: &str) -> f64 {
+    s.parse().unwrap()
+}
+
+#[test]
+#[allow(clippy::approx_constant)] // knots as lenhart2015's knee_l writes them
+fn functions_match_opensim() {
+    let x = vec![
+        -0.174533, 0.0, 0.174533, 0.349066, 0.523599, 0.698132, 0.872665, 1.0472, 1.22173, 1.39626,
+        1.5708, 1.74533, 1.91986, 2.0944,
+    ];
+    let y = vec![
+        0.00498946,
+        0.0,
+        -0.00605681,
+        -0.0127056,
+        -0.0193932,
+        -0.025694,
+        -0.0313393,
+        -0.0362355,
+        -0.0404783,
+        -0.044365,
+        -0.0484046,
+        -0.0533308,
+        -0.0601155,
+        -0.0699935,
+    ];
+    let mut f: HashMap<&str, Function> = HashMap::new();
+    f.insert(
+        "simm14",
+        Function::SimmSpline(SimmSpline::new(x, y).unwrap()),
+    );
+    f.insert(
+        "simm3",
+        Function::SimmSpline(SimmSpline::new(vec![0.0, 0.5, 1.5], vec![1.0, -0.3, 0.4]).unwrap()),
+    );
+    f.insert(
+        "linear",
+        Function::Linear {
+            slope: -1.5,
+            intercept: 0.25,
+        },
+    );
+    f.insert("poly", Function::Polynomial(vec![0.3, -1.0, 2.0, 0.5]));
+    let (_, rows) = csv("functions.csv");
+    assert!(rows.len() >= 40);
+    for r in rows {
+        let (v, d1, d2) = f[r[0].as_str()].eval(num(&r[1]));
+        // 12 significant digits in the file.
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-11 * (1.0 + b.abs());
+        assert!(close(v, num(&r[2])), "{r:?}: value {v}");
+        assert!(close(d1, num(&r[3])), "{r:?}: d1 {d1}");
+        assert!(close(d2, num(&r[4])), "{r:?}: d2 {d2}");
+    }
+}
+
+#[test]
+fn tiny_model_matches_opensim() {
+    // PinJoint, offset frames with orientations, a CustomJoint with Polynomial and Multiplier
+    // functions, ConditionalPathPoint, MovingPathPoint, Thelen2003Muscle.
+    let model = read_model(reference("tiny.osim")).unwrap();
+    assert!(
+        model.not_understood.is_empty(),
+        "{:?}",
+        model.not_understood
+    );
+    assert_eq!(
+        (
+            model.muscles.len(),
+            model.actuators.len(),
+            model.springs.len()
+        ),
+        (1, 1, 1)
+    );
+    let sh = model.coordinate_index("sh").unwrap();
+    let el = model.coordinate_index("elbow").unwrap();
+    let fore = model.body_index("fore").unwrap();
+    let (_, rows) = csv("tiny_paths.csv");
+    assert_eq!(rows.len(), 36);
+    for r in rows {
+        let mut q = model.default_coordinates();
+        q[sh] = num(&r[0]);
+        q[el] = num(&r[1]);
+        let kin = Kinematics::new(&model, &q).unwrap();
+        let p = kin.body_pose(fore).translation.vector;
+        let expected = Vector3::new(num(&r[5]), num(&r[6]), num(&r[7]));
+        assert!((p - expected).norm() < 1e-10, "{r:?}: fore at {p}");
+        let (eval, arms) = length_and_moment_arms(&kin, &model.paths[0], &[sh, el], &Straight);
+        assert!(
+            (eval.length - num(&r[2])).abs() < 1e-10,
+            "{r:?}: length {}",
+            eval.length
+        );
+        // OpenSim's moment arm solver; agreement to 1e-8 m, far inside the 1e-3 m.
+        assert!(
+            (arms[0] - num(&r[3])).abs() < 1e-8,
+            "{r:?}: arm sh {}",
+            arms[0]
+        );
+        assert!(
+            (arms[1] - num(&r[4])).abs() < 1e-8,
+            "{r:?}: arm elbow {}",
+            arms[1]
+        );
+    }
+}
+
+struct Lenhart {
+    model: arthro_musculo::Model,
+    poses: Vec<Vec<f64>>,
+}
+
+fn lenhart_poses() -> Option<Lenhart> {
+    let model = read_model(lenhart()?).unwrap();
+    let (header, rows) = csv("lenhart2015_poses.csv");
+    let index: Vec<usize> = header[1..]
+        .iter()
+        .map(|n| model.coordinate_index(n).unwrap())
+        .collect();
+    let poses = rows
+        .iter()
+        .map(|r| {
+            let mut q = vec![0.0; model.coordinates.len()];
+            for (k, &i) in index.iter().enumerate() {
+                q[i] = num(&r[k + 1]);
+            }
+            q
+        })
+        .collect();
+    Some(Lenhart { model, poses })
+}
+
+#[test]
+fn lenhart_motion_types_match_opensim() {
+    let Some(path) = lenhart() else { return };
+    let model = read_model(path).unwrap();
+    let (_, rows) = csv("lenhart2015_motion_types.csv");
+    assert_eq!(rows.len(), model.coordinates.len());
+    for r in rows {
+        let c = &model.coordinates[model.coordinate_index(&r[0]).unwrap()];
+        let code = match c.motion_type {
+            arthro_musculo::model::MotionType::Rotational => "1",
+            arthro_musculo::model::MotionType::Translational => "2",
+            arthro_musculo::model::MotionType::Coupled => "3",
+        };
+        assert_eq!(code, r[1], "{}", r[0]);
+    }
+}
+
+#[test]
+fn lenhart_body_poses_match_opensim() {
+    let Some(l) = lenhart_poses() else { return };
+    let (_, rows) = csv("lenhart2015_bodies.csv");
+    let mut worst: f64 = 0.0;
+    for r in &rows {
+        let kin = Kinematics::new(&l.model, &l.poses[num(&r[0]) as usize]).unwrap();
+        let b = l.model.body_index(&r[1]).unwrap();
+        let pose = kin.body_pose(b);
+        let p = Vector3::new(num(&r[2]), num(&r[3]), num(&r[4]));
+        let m = pose.rotation.to_rotation_matrix();
+        let mut err = (pose.translation.vector - p).norm();
+        for i in 0..3 {
+            for j in 0..3 {
+                err = err.max((m[(i, j)] - num(&r[5 + 3 * i + j])).abs());
+            }
+        }
+        worst = worst.max(err);
+    }
+    println!(
+        "worst body pose difference {worst:.3e} over {} rows",
+        rows.len()
+    );
+    // Pelvis translations up to 1 m and 12-digit files: 1e-9.
+    assert!(worst < 1e-9, "{worst}");
+}
+
+#[test]
+fn lenhart_straight_paths_match_opensim() {
+    let Some(l) = lenhart_poses() else { return };
+    let (header, rows) = csv("lenhart2015_paths.csv");
+    let coords: Vec<usize> = header[4..]
+        .iter()
+        .map(|n| l.model.coordinate_index(n).unwrap())
+        .collect();
+    let (mut worst_len, mut worst_arm, mut compared, mut wrapped) = (0.0f64, 0.0f64, 0, 0);
+    let mut kin_cache: HashMap<usize, Kinematics> = HashMap::new();
+    for r in &rows {
+        let k = num(&r[0]) as usize;
+        let kin = kin_cache
+            .entry(k)
+            .or_insert_with(|| Kinematics::new(&l.model, &l.poses[k]).unwrap());
+        let path = &l.model.paths[l.model.path_index(&r[1]).unwrap()];
+        if r[3] == "1" {
+            // OpenSim wrapped this path here: compared once the wrap module is wired in.
+            wrapped += 1;
+            continue;
+        }
+        let (eval, arms) = length_and_moment_arms(kin, path, &coords, &Straight);
+        let dl = (eval.length - num(&r[2])).abs();
+        assert!(
+            dl < 1e-6,
+            "pose {k} {}: length {} vs {}",
+            r[1],
+            eval.length,
+            r[2]
+        );
+        worst_len = worst_len.max(dl);
+        for (i, a) in arms.iter().enumerate() {
+            let d = (a - num(&r[4 + i])).abs();
+            assert!(
+                d < 1e-3,
+                "pose {k} {} about {}: {a} vs {}",
+                r[1],
+                header[4 + i],
+                r[4 + i]
+            );
+            worst_arm = worst_arm.max(d);
+        }
+        compared += 1;
+    }
+    println!(
+        "{compared} unwrapped path states compared (worst length {worst_len:.2e} m, worst moment arm {worst_arm:.2e} m); {wrapped} wrapped ones await the wrap module"
+    );
+    assert!(compared > 1000);
+}

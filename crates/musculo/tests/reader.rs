@@ -1,0 +1,133 @@
+//! The `.osim` reader: what lenhart2015 holds, and errors that name file, element and line.
+
+use std::path::{Path, PathBuf};
+
+use arthro_musculo::model::{JointKind, Quadrant, WrapShape};
+use arthro_musculo::{MusculoError, parse_model, read_model};
+
+fn lenhart() -> Option<PathBuf> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
+    if p.exists() {
+        Some(p)
+    } else {
+        println!(
+            "skipped: {} is absent (needs the shared data beside the repo)",
+            p.display()
+        );
+        None
+    }
+}
+
+#[test]
+fn lenhart2015_reads_as_its_readme_describes() {
+    let Some(path) = lenhart() else { return };
+    let m = read_model(path).unwrap();
+    assert_eq!(m.muscles.len(), 44);
+    assert_eq!(m.ligaments.len(), 76);
+    assert_eq!(m.paths.len(), 120);
+    assert_eq!(m.contacts.len(), 2);
+    assert_eq!(m.contact_meshes.len(), 3);
+    for mesh in &m.contact_meshes {
+        assert!(
+            mesh.mesh_file.resolved.is_some(),
+            "{}",
+            mesh.mesh_file.given
+        );
+        assert!(mesh.mesh_back_file.as_ref().unwrap().resolved.is_some());
+        assert_eq!(
+            (mesh.thickness, mesh.elastic_modulus, mesh.poissons_ratio),
+            (0.003, 1e7, 0.45)
+        );
+        assert!(!mesh.use_variable_thickness);
+    }
+    let tf = &m.contacts[0];
+    assert_eq!(tf.name, "tf_contact");
+    assert_eq!(m.contact_meshes[tf.casting_mesh].name, "tibia_cartilage");
+    assert_eq!(tf.elastic_foundation_formulation, "linear");
+    assert!(tf.use_lumped_contact_model);
+    let knee = m.joints.iter().find(|j| j.name == "knee_r").unwrap();
+    assert!(matches!(knee.kind, JointKind::Custom(_)));
+    assert_eq!(knee.coordinates.len(), 6);
+    assert_eq!(
+        m.joints
+            .iter()
+            .filter(|j| matches!(j.kind, JointKind::Weld))
+            .count(),
+        2
+    );
+    let cyl = m
+        .wrap_objects
+        .iter()
+        .find(|w| w.name == "BFLH_at_gastroc_l")
+        .unwrap();
+    assert_eq!(cyl.quadrant, Quadrant::PosY);
+    assert!(matches!(cyl.shape, WrapShape::Cylinder { .. }));
+    assert_eq!(m.springs.len(), 12);
+    // Display meshes (.vtp) are not shipped: listed as warnings, not errors.
+    assert!(m.warnings.iter().any(|w| w.message.contains("pelvis.vtp")));
+    // Markers and muscle curves are listed as not understood, with a count.
+    let markers = m
+        .not_understood
+        .iter()
+        .find(|n| n.element == "Marker")
+        .unwrap();
+    assert_eq!(markers.count, 39);
+    assert!(m.not_understood.iter().any(|n| n.element
+        == "Millard2012EquilibriumMuscle/ActiveForceLengthCurve"
+        && n.count == 44));
+}
+
+const HEAD: &str = "<OpenSimDocument Version=\"40000\"><Model name=\"m\">\n";
+
+#[test]
+fn a_missing_frame_is_an_error_at_its_line() {
+    let text = format!(
+        "{HEAD}<BodySet><objects><Body name=\"b\"><mass>1</mass></Body></objects></BodySet>\n<JointSet><objects>\n<WeldJoint name=\"w\">\n<socket_parent_frame>/bodyset/nowhere</socket_parent_frame>\n<socket_child_frame>/bodyset/b</socket_child_frame></WeldJoint></objects></JointSet></Model></OpenSimDocument>"
+    );
+    let err = parse_model(&text, Path::new("bad.osim")).unwrap_err();
+    let msg = err.to_string();
+    assert!(
+        matches!(err, MusculoError::Element { line: 4, .. }),
+        "{msg}"
+    );
+    assert!(
+        msg.contains("bad.osim:4")
+            && msg.contains("WeldJoint name=\"w\"")
+            && msg.contains("/bodyset/nowhere"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn an_unknown_joint_type_is_an_error_and_an_unknown_force_is_listed() {
+    let text = format!(
+        "{HEAD}<BodySet><objects><Body name=\"b\"><mass>1</mass></Body></objects></BodySet>\n<JointSet><objects><FreeJoint name=\"f\"/></objects></JointSet></Model></OpenSimDocument>"
+    );
+    let err = parse_model(&text, Path::new("free.osim")).unwrap_err();
+    assert!(err.to_string().contains("FreeJoint"), "{err}");
+    let text = format!(
+        "{HEAD}<BodySet><objects><Body name=\"b\"><mass>1</mass></Body></objects></BodySet>\n<JointSet><objects><WeldJoint name=\"w\"><socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame></WeldJoint></objects></JointSet>\n<ForceSet><objects>\n<ExpressionBasedCoordinateForce name=\"e\"/></objects></ForceSet></Model></OpenSimDocument>"
+    );
+    let m = parse_model(&text, Path::new("force.osim")).unwrap();
+    let n = &m.not_understood[0];
+    assert_eq!(
+        (n.element.as_str(), n.line),
+        ("ExpressionBasedCoordinateForce", 5)
+    );
+}
+
+#[test]
+fn bad_xml_names_the_line() {
+    let err = parse_model("<OpenSimDocument>\n<Model>\n</Mod>", Path::new("x.osim")).unwrap_err();
+    assert!(matches!(err, MusculoError::Xml { line: 3, .. }), "{err}");
+}
+
+#[test]
+fn natural_cubic_spline_is_refused_as_opensim_4_6_has_none() {
+    let text = format!(
+        "{HEAD}<BodySet><objects><Body name=\"b\"><mass>1</mass></Body></objects></BodySet>\n<JointSet><objects><CustomJoint name=\"c\"><socket_parent_frame>/ground</socket_parent_frame><socket_child_frame>/bodyset/b</socket_child_frame>\n<coordinates><Coordinate name=\"q\"/></coordinates><SpatialTransform>\n<TransformAxis name=\"rotation1\"><coordinates>q</coordinates><axis>0 0 1</axis><NaturalCubicSpline name=\"function\"><x>0 1</x><y>0 1</y></NaturalCubicSpline></TransformAxis>\n</SpatialTransform></CustomJoint></objects></JointSet></Model></OpenSimDocument>"
+    );
+    let err = parse_model(&text, Path::new("n.osim")).unwrap_err();
+    assert!(err.to_string().contains("NaturalCubicSpline"), "{err}");
+}
