@@ -30,6 +30,8 @@ enum Command {
     Ligament(cmd::ligament::Args),
     /// Simulate a trial under a control scenario (lc, dc, ldcs or a scenario file).
     Simulate(cmd::simulate::Args),
+    /// OpenSim musculoskeletal models: info, path lengths and moment arms (m, rad, N).
+    Model(cmd::model::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -41,6 +43,7 @@ fn main() -> std::process::ExitCode {
         Command::Contact(args) => cmd::contact::run(args),
         Command::Ligament(args) => cmd::ligament::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
+        Command::Model(args) => cmd::model::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

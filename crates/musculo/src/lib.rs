@@ -40,6 +40,7 @@ pub use function::{Function, SimmSpline};
 pub use model::Model;
 pub use osim::{parse_model, read_model};
 pub mod kinematics;
+pub mod motion;
 pub mod path;
 
 pub use kinematics::Kinematics;

@@ -4,5 +4,6 @@ pub mod contact;
 pub mod filter;
 pub mod ligament;
 pub mod mesh;
+pub mod model;
 pub mod psd;
 pub mod simulate;

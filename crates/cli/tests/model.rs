@@ -1,0 +1,88 @@
+//! `arthro model` run as a binary on the tiny OpenSim model of arthro-musculo's references
+//! (`crates/musculo/reference/tiny.osim`, lengths and moment arms from OpenSim 4.6 in
+//! `tiny_paths.csv`).
+
+use std::path::PathBuf;
+use std::process::Command;
+
+fn arthro() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_arthro"))
+}
+
+fn reference(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../musculo/reference")
+        .join(name)
+}
+
+#[test]
+fn info_json_lists_the_components() {
+    let out = arthro()
+        .args(["model", "info", "--json", "--model"])
+        .arg(reference("tiny.osim"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["name"], "tiny");
+    assert_eq!(v["muscles"][0]["name"], "biceps");
+    assert_eq!(v["coordinates"].as_array().unwrap().len(), 2);
+    assert_eq!(v["not_understood"].as_array().unwrap().len(), 0);
+}
+
+#[test]
+fn paths_writes_opensim_lengths_and_moment_arms() {
+    // Three rows of OpenSim's sweep, the elbow in degrees (rotational: converted).
+    let text = std::fs::read_to_string(reference("tiny_paths.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|s| s.parse().unwrap()).collect())
+        .filter(|r: &Vec<f64>| r[0] == 0.5)
+        .collect();
+    let dir = tempfile::tempdir().unwrap();
+    let mot = dir.path().join("q.mot");
+    let mut body = String::from("Coordinates\nversion=1\nnRows=");
+    body += &format!(
+        "{}\nnColumns=3\ninDegrees=yes\nendheader\ntime\tsh\t/jointset/elbow_joint/elbow/value\n",
+        rows.len()
+    );
+    for (i, r) in rows.iter().enumerate() {
+        body += &format!(
+            "{}\t{}\t{}\n",
+            i as f64 * 0.01,
+            r[0].to_degrees(),
+            r[1].to_degrees()
+        );
+    }
+    std::fs::write(&mot, body).unwrap();
+    let out_dir = dir.path().join("out");
+    let out = arthro()
+        .args(["model", "paths", "--moment-arm", "elbow", "--model"])
+        .arg(reference("tiny.osim"))
+        .arg("--coordinates")
+        .arg(&mot)
+        .arg("-o")
+        .arg(&out_dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (_, lengths) = arthro_data::read_storage(out_dir.join("lengths.sto")).unwrap();
+    let (_, arms) = arthro_data::read_storage(out_dir.join("moment_arms_elbow.sto")).unwrap();
+    let l = lengths.values("biceps").unwrap();
+    let a = arms.values("biceps").unwrap();
+    assert_eq!(l.len(), rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        // Degrees round trip in the .mot text: 1e-9.
+        assert!((l[i] - r[2]).abs() < 1e-9, "row {i}: {} vs {}", l[i], r[2]);
+        assert!((a[i] - r[4]).abs() < 1e-8, "row {i}: {} vs {}", a[i], r[4]);
+    }
+}
