@@ -31,7 +31,9 @@
 #![deny(missing_docs)]
 
 pub mod error;
+pub mod external_loads;
 pub mod function;
+pub mod inverse_dynamics;
 pub mod model;
 pub mod osim;
 

@@ -273,3 +273,52 @@ fn lenhart_straight_paths_match_opensim() {
     );
     assert!(compared > 1000);
 }
+
+#[test]
+fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
+    use arthro_musculo::external_loads::ExternalLoads;
+    use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
+    use arthro_musculo::motion::CoordinateTrajectory;
+    let Some(path) = lenhart() else { return };
+    let model = read_model(&path).unwrap();
+    let dir = path.parent().unwrap().join("motion_data");
+    let traj = CoordinateTrajectory::read(&model, dir.join("overground_17_ik.mot")).unwrap();
+    let loads = ExternalLoads::read(&model, dir.join("overground_17_ext_loads.xml")).unwrap();
+    // The OpenSim-JAM settings: 6 Hz, 1.26-2.32 s.
+    let settings = IdSettings {
+        lowpass_hz: Some(6.0),
+        start: Some(1.26),
+        end: Some(2.32),
+    };
+    let id = inverse_dynamics(&model, &traj, Some(&loads), &settings).unwrap();
+    let (header, rows) = csv("lenhart2015_id.csv");
+    assert_eq!(rows.len(), id.time.len());
+    let mut worst: (f64, String) = (0.0, String::new());
+    for (k, name) in header.iter().enumerate().skip(1) {
+        let c = id
+            .names
+            .iter()
+            .position(|n| n == name)
+            .unwrap_or_else(|| panic!("{name}"));
+        let reference: Vec<f64> = rows.iter().map(|r| num(&r[k])).collect();
+        let lo = reference.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = reference.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        let range = (hi - lo).max(1e-9);
+        for (i, r) in reference.iter().enumerate() {
+            assert!((id.time[i] - num(&rows[i][0])).abs() < 1e-9);
+            let rel = (id.forces[i][c] - r).abs() / range;
+            if rel > worst.0 {
+                worst = (
+                    rel,
+                    format!("{name} at {} s: {} vs {r}", id.time[i], id.forces[i][c]),
+                );
+            }
+        }
+    }
+    println!(
+        "worst ID difference {:.3} % of range ({})",
+        100.0 * worst.0,
+        worst.1
+    );
+    assert!(worst.0 < 0.01, "{}", worst.1);
+}
