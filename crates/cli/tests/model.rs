@@ -86,3 +86,40 @@ fn paths_writes_opensim_lengths_and_moment_arms() {
         assert!((a[i] - r[4]).abs() < 1e-8, "row {i}: {} vs {}", a[i], r[4]);
     }
 }
+
+#[test]
+fn id_writes_opensim_column_names_and_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_path = dir.path().join("id.sto");
+    let out = arthro()
+        .args(["model", "id", "--start", "0.1", "--end", "0.9", "--model"])
+        .arg(reference("tiny.osim"))
+        .arg("--coordinates")
+        .arg(reference("tiny_motion.mot"))
+        .arg("-o")
+        .arg(&out_path)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (_, id) = arthro_data::read_storage(&out_path).unwrap();
+    let text = std::fs::read_to_string(reference("tiny_id.csv")).unwrap();
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|s| s.parse().unwrap()).collect())
+        .collect();
+    let sh = id.values("sh_moment").unwrap();
+    let el = id.values("elbow_moment").unwrap();
+    assert_eq!(sh.len(), rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        // OpenSim's 8 decimals and its spline derivatives (see arthro-musculo's test): 2e-6.
+        assert!(
+            (sh[i] - r[1]).abs() < 2e-6 && (el[i] - r[2]).abs() < 2e-6,
+            "row {i}"
+        );
+    }
+}

@@ -16,6 +16,7 @@ Writes small CSV files into `crates/musculo/reference/`:
 - `lenhart2015_id.csv`: OpenSim's InverseDynamicsTool on the walking trial (forces_to_exclude =
   All, 6 Hz low-pass, 1.26-2.32 s as the OpenSim-JAM settings), one row per frame.
 - `functions.csv`: SimmSpline, LinearFunction and PolynomialFunction values and derivatives.
+- `tiny_motion.mot`, `tiny_id.csv`: the tiny model's inverse dynamics over a sinusoidal motion.
 - `tiny.osim` and `tiny_paths.csv`: a small model built here with the elements lenhart2015 lacks
   (PinJoint, PolynomialFunction in a CustomJoint, ConditionalPathPoint, MovingPathPoint,
   Thelen2003Muscle, CoordinateActuator, SpringGeneralizedForce), and its path lengths and
@@ -294,12 +295,46 @@ def tiny():
                             fmt(gp.computeMomentArm(state, el)), fmt(p.get(0)), fmt(p.get(1)), fmt(p.get(2))])
 
 
+def tiny_id():
+    """InverseDynamicsTool on the tiny model: sinusoidal motion at 200 Hz, no filter, no loads."""
+    mot = os.path.join(OUT, "tiny_motion.mot")
+    with open(mot, "w") as f:
+        f.write("tiny_motion\nversion=1\nnRows=201\nnColumns=3\ninDegrees=no\nendheader\n")
+        f.write("time\tsh\telbow\n")
+        for i in range(201):
+            t = i * 0.005
+            f.write("%.6f\t%.12g\t%.12g\n" % (t, 0.3 * math.sin(2 * math.pi * t), 1.0 + 0.5 * math.sin(3 * math.pi * t)))
+    with tempfile.TemporaryDirectory() as tmp:
+        tool = osim.InverseDynamicsTool()
+        model = osim.Model(os.path.join(OUT, "tiny.osim"))  # kept alive while the tool runs
+        tool.setModel(model)
+        tool.setCoordinatesFileName(mot)
+        tool.setLowpassCutoffFrequency(-1)
+        tool.setStartTime(0.1)
+        tool.setEndTime(0.9)
+        excl = osim.ArrayStr()
+        excl.append("All")
+        tool.setExcludedForces(excl)
+        tool.setResultsDir(tmp)
+        tool.setOutputGenForceFileName("id.sto")
+        tool.run()
+        table = osim.TimeSeriesTable(os.path.join(tmp, "id.sto"))
+        labels = list(table.getColumnLabels())
+        with open(os.path.join(OUT, "tiny_id.csv"), "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(["time"] + labels)
+            for i, t in enumerate(table.getIndependentColumn()):
+                row = table.getRowAtIndex(i)
+                w.writerow([fmt(t)] + [fmt(row[j]) for j in range(len(labels))])
+
+
 def main():
     os.makedirs(OUT, exist_ok=True)
     print("OpenSim", osim.GetVersionAndDate())
     functions()
     if os.environ.get("TINY", "1") == "1":
         tiny()
+        tiny_id()
     with tempfile.TemporaryDirectory() as tmp:
         lenhart(tmp)
         inverse_dynamics(tmp)

@@ -322,3 +322,32 @@ fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
     );
     assert!(worst.0 < 0.01, "{}", worst.1);
 }
+
+#[test]
+fn tiny_inverse_dynamics_matches_opensim() {
+    use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
+    use arthro_musculo::motion::CoordinateTrajectory;
+    // A PinJoint and a CustomJoint with polynomial axes (coupled rotation and translation),
+    // offset frames with orientations, a full inertia tensor; no loads, no filter.
+    let model = read_model(reference("tiny.osim")).unwrap();
+    let traj = CoordinateTrajectory::read(&model, reference("tiny_motion.mot")).unwrap();
+    let settings = IdSettings {
+        lowpass_hz: None,
+        start: Some(0.1),
+        end: Some(0.9),
+    };
+    let id = inverse_dynamics(&model, &traj, None, &settings).unwrap();
+    let (header, rows) = csv("tiny_id.csv");
+    assert_eq!(rows.len(), id.time.len());
+    let mut worst: f64 = 0.0;
+    for (k, name) in header.iter().enumerate().skip(1) {
+        let c = id.names.iter().position(|n| n == name).unwrap();
+        for (i, r) in rows.iter().enumerate() {
+            worst = worst.max((id.forces[i][c] - num(&r[k])).abs());
+        }
+    }
+    println!("worst tiny ID difference {worst:.2e} N m");
+    // OpenSim writes 8 decimals; the quintic spline vs fourth-order differences of a 1.5 Hz
+    // sinusoid sampled at 200 Hz differ by ~(w h)^4 / 30 of the acceleration (< 1e-7).
+    assert!(worst < 2e-6, "{worst}");
+}

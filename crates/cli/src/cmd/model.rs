@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use arthro_data::write_storage;
+use arthro_musculo::external_loads::ExternalLoads;
+use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::{CoordinateTrajectory, path_tables, sto_header};
 use arthro_musculo::{Model, Straight, read_model};
 
@@ -23,6 +25,35 @@ pub enum Command {
     Info(InfoArgs),
     /// Muscle and ligament lengths (m) and muscle moment arms (m) over a coordinates file.
     Paths(PathsArgs),
+    /// Inverse dynamics from inertia, gravity and external loads (N m, N), as OpenSim's
+    /// InverseDynamicsTool with forces_to_exclude = All.
+    Id(IdArgs),
+}
+
+/// Arguments of `arthro model id`.
+#[derive(clap::Args, Debug)]
+pub struct IdArgs {
+    /// The OpenSim model (`.osim`).
+    #[arg(long, value_name = "M.osim")]
+    pub model: PathBuf,
+    /// Coordinates over time (OpenSim `.mot`/`.sto`, evenly sampled).
+    #[arg(long, value_name = "C.mot")]
+    pub coordinates: PathBuf,
+    /// OpenSim ExternalLoads file (its datafile relative to it).
+    #[arg(long = "external-loads", value_name = "E.xml")]
+    pub external_loads: Option<PathBuf>,
+    /// Low-pass cut-off of the coordinates, Hz (OpenSim's third-order IIR run twice).
+    #[arg(long, value_name = "HZ")]
+    pub lowpass: Option<f64>,
+    /// First time reported, s.
+    #[arg(long, value_name = "T")]
+    pub start: Option<f64>,
+    /// Last time reported, s.
+    #[arg(long, value_name = "T")]
+    pub end: Option<f64>,
+    /// Output `.sto`: `time`, then `<coord>_moment` (N m) or `<coord>_force` (N).
+    #[arg(short = 'o', long = "output", value_name = "id.sto")]
+    pub output: PathBuf,
 }
 
 /// Arguments of `arthro model info`.
@@ -59,6 +90,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     match args.command {
         Command::Info(a) => info(a),
         Command::Paths(a) => paths(a),
+        Command::Id(a) => id(a),
     }
 }
 
@@ -268,5 +300,41 @@ fn paths(args: PathsArgs) -> anyhow::Result<()> {
             t,
         )?;
     }
+    Ok(())
+}
+
+fn id(args: IdArgs) -> anyhow::Result<()> {
+    if let Some(f) = args.lowpass
+        && !(f.is_finite() && f > 0.0)
+    {
+        anyhow::bail!("invalid --lowpass {f}: must be a positive frequency in Hz");
+    }
+    let model = read_model(&args.model)?;
+    report_warnings("id", &model);
+    let traj = CoordinateTrajectory::read(&model, &args.coordinates)?;
+    let loads = match &args.external_loads {
+        Some(p) => Some(ExternalLoads::read(&model, p)?),
+        None => None,
+    };
+    let settings = IdSettings {
+        lowpass_hz: args.lowpass,
+        start: args.start,
+        end: args.end,
+    };
+    let result = inverse_dynamics(&model, &traj, loads.as_ref(), &settings)?;
+    let mut trial = arthro_data::Trial::new(result.time.clone())?;
+    for (c, name) in result.names.iter().enumerate() {
+        let unit = if name.ends_with("_moment") {
+            "N*m"
+        } else {
+            "N"
+        };
+        trial.push_channel(
+            name.clone(),
+            unit,
+            result.forces.iter().map(|f| f[c]).collect(),
+        )?;
+    }
+    write_storage(&args.output, &sto_header("Inverse Dynamics"), &trial)?;
     Ok(())
 }
