@@ -1,12 +1,17 @@
 //! The hot paths of arthro-musculo on lenhart2015 (skipped with a message where the shared data
 //! is absent): posing the model, and all 120 paths' lengths with their moment arms about the
-//! six knee coordinates at one pose (straight segments; wrapping is wired in separately).
+//! six knee coordinates at one pose (straight segments; wrapping is wired in separately), and
+//! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass; files read once,
+//! outside the timing).
 //!
 //! Run: `cargo bench -p arthro-musculo --bench musculo`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use arthro_musculo::external_loads::ExternalLoads;
+use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
+use arthro_musculo::motion::CoordinateTrajectory;
 use arthro_musculo::path::length_and_moment_arms;
 use arthro_musculo::{Kinematics, Straight, read_model};
 use criterion::{Criterion, criterion_group, criterion_main};
@@ -46,6 +51,24 @@ fn bench_paths(c: &mut Criterion) {
             total
         })
     });
+    let dir = path.parent().expect("a folder").join("motion_data");
+    let traj =
+        CoordinateTrajectory::read(&model, dir.join("overground_17_ik.mot")).expect("IK reads");
+    let loads =
+        ExternalLoads::read(&model, dir.join("overground_17_ext_loads.xml")).expect("loads read");
+    let settings = IdSettings {
+        lowpass_hz: Some(6.0),
+        start: Some(1.26),
+        end: Some(2.32),
+    };
+    let mut g = c.benchmark_group("inverse dynamics");
+    g.sample_size(20);
+    g.bench_function("walking trial, 213 frames", |b| {
+        b.iter(|| {
+            inverse_dynamics(&model, black_box(&traj), Some(&loads), &settings).expect("ID runs")
+        })
+    });
+    g.finish();
 }
 
 criterion_group!(benches, bench_paths);

@@ -40,9 +40,6 @@ pub enum MusculoError {
     /// A coordinates or loads table lacks what the operation needs.
     #[error("{0}")]
     Data(#[from] arthro_data::DataError),
-    /// A filter or spline could not be built (too few samples, a bad cut-off).
-    #[error("{0}")]
-    Signal(#[from] arthro_signal::SignalError),
     /// A name given by the caller is not in the model (a coordinate for a moment arm, say).
     #[error("unknown {kind} `{name}` in the model")]
     UnknownName {
