@@ -1,0 +1,263 @@
+//! Path wrapping over OpenSim's analytic wrap surfaces, equal to OpenSim 4.6.
+//!
+//! A wrap object lives in its own frame: [`WrapCylinder`] (axis `z`, centred on the origin,
+//! `radius` and `length`), [`WrapEllipsoid`] (semi-axes along `x`, `y`, `z`), [`WrapSphere`]
+//! (`radius`). Each has a `wrap_line` taking the two path points next to the wrap, already
+//! expressed in the wrap object's frame (metres), and returning a [`WrapResult`]: no wrap (the
+//! straight line misses, or the [`Quadrant`] constraint says so), an end point inside the surface
+//! (OpenSim then keeps the straight line too), or a [`WrapPath`] with the two tangent points, the
+//! length of the wrapped part on the surface and points along it for display.
+//!
+//! Which segment of a path a wrap may act on is [`WrapRange`] (OpenSim's `PathWrap` `range`),
+//! applied by the path module; the ellipsoid's choice of wrapping plane is the `PathWrap`
+//! [`WrapMethod`].
+//!
+//! ## Algorithms (learned from OpenSim 4.6's `Simulation/Wrap` sources, written anew)
+//! - **Cylinder** (`WrapCylinder::wrapLine`): the end points are projected on the plane normal to
+//!   the axis; the two tangent lines from each projection give four candidate tangent points, of
+//!   which the pair with the most parallel radii is taken (or, with a quadrant, the pair on the
+//!   active side). The candidates are slid along the axis to where they meet the plane through the
+//!   end points and the "apex" of the cylinder; the wrap is a helix between them of length
+//!   `sqrt((r theta)^2 + dz^2)`. On a path with two or more wraps OpenSim then moves each end
+//!   axially (by 1.5 times the correction, at most 100 times) until the line from the end point
+//!   meets the helix within 0.1 degree; on a path with one wrap it does not
+//!   ([`CylinderTangency`]). No wrap if the infinite line misses the infinite cylinder
+//!   (unconstrained) or both tangent points lie beyond the cylinder's length.
+//! - **Sphere** (`WrapSphere::wrapLine`): wraps only if the segment crosses the sphere; the path
+//!   is the great circle in the plane of the two end points and the centre, i.e. the geodesic.
+//! - **Ellipsoid** (`WrapEllipsoid::wrapLine`): wraps only if the segment crosses the ellipsoid.
+//!   A point `c1` on the surface is found from the segment (the "Frans" axial technique, a fan of
+//!   300 closest points, or their blend, by [`WrapMethod`]); the wrapping plane holds `p1`, `p2`
+//!   and `c1`. Each tangent point is found by OpenSim's damped Gauss-Newton iteration
+//!   (`calcTangentPoint`) on four equations (in the plane, on the surface, tangent line from the
+//!   end point). The wrapped length is that of a polyline of at most 499 chords of about 1 mm on
+//!   the plane section (`CalcDistanceOnEllipsoid`): OpenSim's number, not the geodesic.
+//!
+//! ## Derivative of the length (moment arms)
+//! The total length `L = |p1 - t1| + s(t1, t2) + |t2 - p2|` is, for a geodesic, the minimum over
+//! the tangent points; by the envelope theorem its derivative with respect to an end point is the
+//! partial derivative with the tangent points held fixed:
+//! `dL/dp1 = (p1 - t1) / |p1 - t1|` and `dL/dp2 = (p2 - t2) / |p2 - t2|`
+//! ([`WrapPath::length_gradient`]), the unit vectors from the tangent points towards the end
+//! points. This is also what OpenSim's moment-arm solver uses (the path's point force
+//! directions). It is exact for the sphere (a geodesic); OpenSim's cylinder and ellipsoid paths
+//! are only near-geodesics, so there it holds as far as they are (`tests/wrap_derivative.rs`
+//! measures it against finite differences).
+
+mod cylinder;
+mod math;
+mod sphere;
+
+pub use cylinder::{CylinderTangency, WrapCylinder};
+pub use sphere::WrapSphere;
+
+use nalgebra::Vector3;
+
+/// What was wrong with a wrap object's or a path wrap's definition.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum WrapError {
+    /// A radius, length or semi-axis is negative, zero or not finite; give it a positive value in
+    /// metres.
+    #[error("{what} of the wrap object must be positive and finite, got {value}")]
+    InvalidDimension {
+        /// Which dimension (`radius`, `length`, `dimensions[1]`...).
+        what: &'static str,
+        /// The value given (metres).
+        value: f64,
+    },
+    /// The `quadrant` string is none of OpenSim's spellings (`all`, `x`, `+x`, `-x`, ... `-Z`).
+    #[error("quadrant '{0}' is not one of all, +x, -x, +y, -y, +z, -z")]
+    InvalidQuadrant(String),
+    /// The `method` string is none of `hybrid`, `midpoint`, `axial`.
+    #[error("wrap method '{0}' is not one of hybrid, midpoint, axial")]
+    InvalidMethod(String),
+}
+
+/// The half of the wrap object the path may wrap over (OpenSim's `quadrant` property).
+///
+/// `PosX` means the path may only wrap over the side with `x >= 0` of the wrap object's frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Quadrant {
+    /// No constraint (OpenSim's `all`, also its default when unassigned).
+    #[default]
+    All,
+    /// `+x`.
+    PosX,
+    /// `-x`.
+    NegX,
+    /// `+y`.
+    PosY,
+    /// `-y`.
+    NegY,
+    /// `+z`.
+    PosZ,
+    /// `-z`.
+    NegZ,
+}
+
+impl Quadrant {
+    /// Parse OpenSim's spelling (`all`/`All`/`ALL`, `x`/`+x`/`X`/`+X`, `-x`/`-X`, and so on for
+    /// `y`, `z`; `Unassigned` and the empty string mean `all`).
+    pub fn parse(s: &str) -> Result<Self, WrapError> {
+        Ok(match s.trim() {
+            "all" | "All" | "ALL" | "Unassigned" | "" => Quadrant::All,
+            "x" | "+x" | "X" | "+X" => Quadrant::PosX,
+            "-x" | "-X" => Quadrant::NegX,
+            "y" | "+y" | "Y" | "+Y" => Quadrant::PosY,
+            "-y" | "-Y" => Quadrant::NegY,
+            "z" | "+z" | "Z" | "+Z" => Quadrant::PosZ,
+            "-z" | "-Z" => Quadrant::NegZ,
+            other => return Err(WrapError::InvalidQuadrant(other.to_string())),
+        })
+    }
+
+    /// The constrained axis (0, 1, 2 for x, y, z) and sign (+1 or -1), `None` for `All`.
+    pub fn axis_sign(self) -> Option<(usize, i32)> {
+        match self {
+            Quadrant::All => None,
+            Quadrant::PosX => Some((0, 1)),
+            Quadrant::NegX => Some((0, -1)),
+            Quadrant::PosY => Some((1, 1)),
+            Quadrant::NegY => Some((1, -1)),
+            Quadrant::PosZ => Some((2, 1)),
+            Quadrant::NegZ => Some((2, -1)),
+        }
+    }
+}
+
+/// How the ellipsoid chooses its wrapping plane (OpenSim's `PathWrap` `method`; cylinders and
+/// spheres ignore it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum WrapMethod {
+    /// Blend of the axial and fan techniques (OpenSim's default).
+    #[default]
+    Hybrid,
+    /// The closest surface point to the midpoint of the chord through the ellipsoid.
+    Midpoint,
+    /// The axial ("Frans") technique alone.
+    Axial,
+}
+
+impl WrapMethod {
+    /// Parse OpenSim's spelling (`hybrid`, `midpoint`, `axial`, any case).
+    pub fn parse(s: &str) -> Result<Self, WrapError> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "hybrid" | "" => Ok(WrapMethod::Hybrid),
+            "midpoint" => Ok(WrapMethod::Midpoint),
+            "axial" => Ok(WrapMethod::Axial),
+            _ => Err(WrapError::InvalidMethod(s.to_string())),
+        }
+    }
+}
+
+/// The path points a wrap may act between (OpenSim's `PathWrap` `range`, 1-based; a value below 1
+/// means the first point for `start`, the last for `end`). The default `(-1, -1)` is the whole
+/// path.
+///
+/// OpenSim maps the range to the active path points (skipping inactive conditional points from
+/// each end), then tries every segment between consecutive points in it: the first segment whose
+/// straight line crosses the surface (a [`WrapPath`] with `mandatory`) is taken; otherwise the
+/// wrapped segment that lengthens the path least.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct WrapRange {
+    /// First path point, 1-based (`< 1`: the first point).
+    pub start: i32,
+    /// Last path point, 1-based (`< 1`: the last point).
+    pub end: i32,
+}
+
+impl Default for WrapRange {
+    fn default() -> Self {
+        WrapRange { start: -1, end: -1 }
+    }
+}
+
+impl WrapRange {
+    /// The 0-based, inclusive indices `(first, last)` into a path's `n_points` defined points
+    /// (active or not), as OpenSim computes them; `None` if the range holds no segment.
+    pub fn point_indices(&self, n_points: usize) -> Option<(usize, usize)> {
+        if n_points < 2 {
+            return None;
+        }
+        let first = if self.start < 1 {
+            0
+        } else {
+            self.start as usize - 1
+        };
+        let last = if self.end < 1 {
+            n_points - 1
+        } else {
+            self.end as usize - 1
+        };
+        let last = last.min(n_points - 1);
+        (first < last).then_some((first, last))
+    }
+}
+
+/// The outcome of wrapping one straight segment `p1 -> p2` over a wrap object.
+#[derive(Debug, Clone, PartialEq)]
+pub enum WrapResult {
+    /// The straight line stays (it misses the object, or the quadrant forbids the wrap).
+    NoWrap,
+    /// An end point lies inside the surface; OpenSim keeps the straight line.
+    InsideSurface,
+    /// The path wraps over the surface.
+    Wrapped(WrapPath),
+}
+
+impl WrapResult {
+    /// The wrap path, if the segment wraps.
+    pub fn wrapped(&self) -> Option<&WrapPath> {
+        match self {
+            WrapResult::Wrapped(w) => Some(w),
+            _ => None,
+        }
+    }
+}
+
+/// A wrapped segment: straight from `p1` to `tangent1`, over the surface to `tangent2`, straight
+/// to `p2`. Positions in the wrap object's frame, metres.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WrapPath {
+    /// The straight line `p1 -> p2` itself crosses the surface (OpenSim's `mandatoryWrap`): the
+    /// path module must choose this segment over any other in the [`WrapRange`].
+    pub mandatory: bool,
+    /// Where the path leaves the straight line from `p1` and meets the surface (m).
+    pub tangent1: Vector3<f64>,
+    /// Where the path leaves the surface towards `p2` (m).
+    pub tangent2: Vector3<f64>,
+    /// Length of the part on the surface, from `tangent1` to `tangent2` (m).
+    pub surface_length: f64,
+    /// Points on the surface from `tangent1` to `tangent2` inclusive, for display (m).
+    pub surface_points: Vec<Vector3<f64>>,
+}
+
+impl WrapPath {
+    /// Length of the wrapped segment from `p1` to `p2` (m): both straight parts plus
+    /// [`surface_length`](Self::surface_length).
+    pub fn total_length(&self, p1: &Vector3<f64>, p2: &Vector3<f64>) -> f64 {
+        (p1 - self.tangent1).norm() + self.surface_length + (p2 - self.tangent2).norm()
+    }
+
+    /// Change of the path length by the wrap (m): [`total_length`](Self::total_length) minus
+    /// the straight distance (OpenSim's `calcPathLengthChange` for one segment).
+    pub fn length_change(&self, p1: &Vector3<f64>, p2: &Vector3<f64>) -> f64 {
+        self.total_length(p1, p2) - (p2 - p1).norm()
+    }
+
+    /// Derivative of [`total_length`](Self::total_length) with respect to `p1` and `p2`
+    /// (dimensionless): the unit vectors from `tangent1` towards `p1` and from `tangent2`
+    /// towards `p2` (envelope theorem, see the [module docs](self)).
+    pub fn length_gradient(
+        &self,
+        p1: &Vector3<f64>,
+        p2: &Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let unit = |v: Vector3<f64>| {
+            let n = v.norm();
+            if n > 0.0 { v / n } else { Vector3::zeros() }
+        };
+        (unit(p1 - self.tangent1), unit(p2 - self.tangent2))
+    }
+}

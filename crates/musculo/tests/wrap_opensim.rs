@@ -1,0 +1,209 @@
+//! Wrapping against OpenSim 4.6: the cases of `reference/wrap_*.csv`, written by
+//! `scripts/wrap_reference.py` with the OpenSim API (a wrap object on ground with a random pose
+//! and quadrant, a two-point path with one PathWrap over it).
+
+use std::collections::HashMap;
+
+use arthro_musculo::wrap::{CylinderTangency, Quadrant, WrapCylinder, WrapResult, WrapSphere};
+use nalgebra::{Matrix3, Vector3};
+
+/// One reference case: the CSV row by column name.
+struct Case(HashMap<String, String>);
+
+impl Case {
+    fn f(&self, key: &str) -> f64 {
+        self.0[key]
+            .parse()
+            .unwrap_or_else(|_| panic!("column {key}: {}", self.0[key]))
+    }
+    fn v(&self, prefix: &str) -> Vector3<f64> {
+        Vector3::new(
+            self.f(&format!("{prefix}_x")),
+            self.f(&format!("{prefix}_y")),
+            self.f(&format!("{prefix}_z")),
+        )
+    }
+    fn quadrant(&self) -> Quadrant {
+        Quadrant::parse(&self.0["quadrant"]).unwrap()
+    }
+    fn wrapped(&self) -> bool {
+        self.0["wrapped"] == "1"
+    }
+    fn id(&self) -> String {
+        format!("case {} (quadrant {})", self.0["case"], self.0["quadrant"])
+    }
+}
+
+fn read_cases(kind: &str) -> Vec<Case> {
+    let path = format!("{}/reference/wrap_{kind}.csv", env!("CARGO_MANIFEST_DIR"));
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let mut lines = text.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<String> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    lines
+        .map(|l| {
+            Case(
+                header
+                    .iter()
+                    .cloned()
+                    .zip(l.split(',').map(str::to_string))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
+/// SimTK's `setRotationToBodyFixedXYZ`: `R = Rx(a) Ry(b) Rz(c)`.
+fn body_fixed_xyz(a: f64, b: f64, c: f64) -> Matrix3<f64> {
+    let rx = nalgebra::Rotation3::from_axis_angle(&Vector3::x_axis(), a);
+    let ry = nalgebra::Rotation3::from_axis_angle(&Vector3::y_axis(), b);
+    let rz = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), c);
+    (rx * ry * rz).into_inner()
+}
+
+/// Compare one case: wrap or not, tangent points and total length within `tol` (m).
+fn check(case: &Case, result: &WrapResult, tol: f64, worst: &mut f64, failures: &mut Vec<String>) {
+    let (p1, p2) = (case.v("p1"), case.v("p2"));
+    let opensim_length = case.f("length");
+    match (case.wrapped(), result) {
+        (true, WrapResult::Wrapped(w)) => {
+            let d1 = (w.tangent1 - case.v("r1")).norm();
+            let d2 = (w.tangent2 - case.v("r2")).norm();
+            let dl = (w.total_length(&p1, &p2) - opensim_length).abs();
+            let ds = (w.surface_length - case.f("surface_length")).abs();
+            *worst = worst.max(d1).max(d2).max(dl).max(ds);
+            if !(d1 < tol && d2 < tol && dl < tol && ds < tol) {
+                failures.push(format!(
+                    "{}: tangent points off by {d1:.3e}, {d2:.3e} m, length by {dl:.3e} m, surface by {ds:.3e} m",
+                    case.id()
+                ));
+            }
+        }
+        (false, WrapResult::NoWrap | WrapResult::InsideSurface) => {
+            let dl = ((p2 - p1).norm() - opensim_length).abs();
+            *worst = worst.max(dl);
+            if dl >= tol {
+                failures.push(format!("{}: straight length off by {dl:.3e} m", case.id()));
+            }
+        }
+        (expected, got) => failures.push(format!(
+            "{}: OpenSim wrapped = {expected}, arthro gave {got:?}",
+            case.id()
+        )),
+    }
+}
+
+#[test]
+fn reference_frames_follow_opensim_body_fixed_xyz() {
+    for kind in ["cylinder", "sphere"] {
+        for case in read_cases(kind) {
+            let r = body_fixed_xyz(case.f("rot_x"), case.f("rot_y"), case.f("rot_z"));
+            let t = case.v("trans");
+            for p in ["p1", "p2"] {
+                let local = r.transpose() * (case.v(&format!("{p}_ground")) - t);
+                assert!((local - case.v(p)).norm() < 1e-14, "{kind} {}", case.id());
+            }
+        }
+    }
+}
+
+#[test]
+fn cylinder_matches_opensim_within_1e_6_m() {
+    let cases = read_cases("cylinder");
+    let mut worst = 0.0f64;
+    let mut wrapped = 0;
+    let mut failures = Vec::new();
+    for case in &cases {
+        let cylinder = WrapCylinder::new(case.f("dim0"), case.f("dim1")).unwrap();
+        let result = cylinder.wrap_line(
+            &case.v("p1"),
+            &case.v("p2"),
+            case.quadrant(),
+            CylinderTangency::SingleWrap,
+        );
+        check(case, &result, 1e-6, &mut worst, &mut failures);
+        wrapped += usize::from(case.wrapped());
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases differ:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    assert!(
+        wrapped > 100 && cases.len() - wrapped > 40,
+        "reference covers both outcomes"
+    );
+    eprintln!(
+        "cylinder: {} cases, {wrapped} wrapped, worst difference {worst:.2e} m",
+        cases.len()
+    );
+}
+
+#[test]
+fn cylinder_on_a_path_with_two_wraps_matches_opensim_within_1e_6_m() {
+    let cases = read_cases("cylinder_two_wraps");
+    let mut worst = 0.0f64;
+    let mut wrapped = 0;
+    let mut failures = Vec::new();
+    for case in &cases {
+        let cylinder = WrapCylinder::new(case.f("dim0"), case.f("dim1")).unwrap();
+        let result = cylinder.wrap_line(
+            &case.v("p1"),
+            &case.v("p2"),
+            case.quadrant(),
+            CylinderTangency::Iterated,
+        );
+        check(case, &result, 1e-6, &mut worst, &mut failures);
+        wrapped += usize::from(case.wrapped());
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases differ:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    assert!(
+        wrapped > 60 && cases.len() - wrapped > 30,
+        "reference covers both outcomes"
+    );
+    eprintln!(
+        "cylinder, two wraps: {} cases, {wrapped} wrapped, worst difference {worst:.2e} m",
+        cases.len()
+    );
+}
+
+#[test]
+fn sphere_matches_opensim_within_1e_6_m() {
+    let cases = read_cases("sphere");
+    let mut worst = 0.0f64;
+    let mut wrapped = 0;
+    let mut failures = Vec::new();
+    for case in &cases {
+        let sphere = WrapSphere::new(case.f("dim0")).unwrap();
+        let result = sphere.wrap_line(&case.v("p1"), &case.v("p2"), case.quadrant());
+        check(case, &result, 1e-6, &mut worst, &mut failures);
+        wrapped += usize::from(case.wrapped());
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases differ:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    assert!(
+        wrapped > 60 && cases.len() - wrapped > 30,
+        "reference covers both outcomes"
+    );
+    eprintln!(
+        "sphere: {} cases, {wrapped} wrapped, worst difference {worst:.2e} m",
+        cases.len()
+    );
+}
