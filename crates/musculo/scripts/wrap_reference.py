@@ -187,6 +187,7 @@ def write(kind, rows, suffix=""):
 
 def main():
     osim.Logger.setLevelString("Error")
+    osim.Logger.removeFileSink()  # no opensim.log in the working directory
     os.makedirs(OUT_DIR, exist_ok=True)
     for k, kind in enumerate(["cylinder", "ellipsoid", "sphere"]):
         rng = np.random.default_rng(SEED + k)

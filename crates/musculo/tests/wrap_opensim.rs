@@ -4,7 +4,9 @@
 
 use std::collections::HashMap;
 
-use arthro_musculo::wrap::{CylinderTangency, Quadrant, WrapCylinder, WrapResult, WrapSphere};
+use arthro_musculo::wrap::{
+    CylinderTangency, Quadrant, WrapCylinder, WrapEllipsoid, WrapMethod, WrapResult, WrapSphere,
+};
 use nalgebra::{Matrix3, Vector3};
 
 /// One reference case: the CSV row by column name.
@@ -204,6 +206,43 @@ fn sphere_matches_opensim_within_1e_6_m() {
     );
     eprintln!(
         "sphere: {} cases, {wrapped} wrapped, worst difference {worst:.2e} m",
+        cases.len()
+    );
+}
+
+/// The issue allows 1e-4 m for the ellipsoid (an iterative method); this code follows OpenSim's
+/// iterations step by step and agrees to rounding, so the test holds it to 1e-6 m as well.
+#[test]
+fn ellipsoid_matches_opensim_within_1e_6_m() {
+    let cases = read_cases("ellipsoid");
+    let mut worst = 0.0f64;
+    let mut wrapped = 0;
+    let mut failures = Vec::new();
+    for case in &cases {
+        let radii = Vector3::new(case.f("dim0"), case.f("dim1"), case.f("dim2"));
+        let ellipsoid = WrapEllipsoid::new(radii).unwrap();
+        let result = ellipsoid.wrap_line(
+            &case.v("p1"),
+            &case.v("p2"),
+            case.quadrant(),
+            WrapMethod::Hybrid,
+        );
+        check(case, &result, 1e-6, &mut worst, &mut failures);
+        wrapped += usize::from(case.wrapped());
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases differ:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    assert!(
+        wrapped > 60 && cases.len() - wrapped > 30,
+        "reference covers both outcomes"
+    );
+    eprintln!(
+        "ellipsoid: {} cases, {wrapped} wrapped, worst difference {worst:.2e} m",
         cases.len()
     );
 }

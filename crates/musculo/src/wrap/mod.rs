@@ -45,10 +45,12 @@
 //! measures it against finite differences).
 
 mod cylinder;
+mod ellipsoid;
 mod math;
 mod sphere;
 
 pub use cylinder::{CylinderTangency, WrapCylinder};
+pub use ellipsoid::WrapEllipsoid;
 pub use sphere::WrapSphere;
 
 use nalgebra::Vector3;
