@@ -48,9 +48,22 @@ def unit(rng):
     return v / np.linalg.norm(v)
 
 
-def sample_points(rng, scale, kind):
+def sample_points(rng, scale, kind, quadrant):
     """Two points in the wrap frame: mostly on opposite sides of the object."""
     u = rng.random()
+    if quadrant != "all" and u < 0.3:
+        # both points on the inactive side, the line through or near the object: the path
+        # must go round the active side, often the far way
+        axis = "xyz".index(quadrant[1])
+        sign = 1.0 if quadrant[0] == "+" else -1.0
+        across = [i for i in range(3) if i != axis and not (kind == "cylinder" and i == 2)][0]
+        p1 = rng.normal(size=3) * 0.3 * scale
+        p2 = rng.normal(size=3) * 0.3 * scale
+        p1[across] = -scale * rng.uniform(1.2, 3.0)
+        p2[across] = scale * rng.uniform(1.2, 3.0)
+        p1[axis] = -sign * scale * rng.uniform(0.0, 0.9)
+        p2[axis] = -sign * scale * rng.uniform(0.0, 0.9)
+        return p1, p2
     if u < 0.15:
         # anywhere in a box: often misses, sometimes inside
         return rng.uniform(-3 * scale, 3 * scale, 3), rng.uniform(-3 * scale, 3 * scale, 3)
@@ -99,7 +112,7 @@ def run_case(kind, rng, second_wrap=False):
     ground.addWrapObject(wrap)
 
     r = body_fixed_xyz(rot)
-    p1l, p2l = sample_points(rng, scale, kind)
+    p1l, p2l = sample_points(rng, scale, kind, quadrant)
     p1g = r @ p1l + trans
     p2g = r @ p2l + trans
     # the wrap frame coordinates exactly as the Rust side receives them
@@ -111,6 +124,10 @@ def run_case(kind, rng, second_wrap=False):
     path.appendNewPathPoint("p1", ground, osim.Vec3(*p1g))
     path.appendNewPathPoint("p2", ground, osim.Vec3(*p2g))
     path.addPathWrap(wrap)
+    method = "hybrid"
+    if kind == "ellipsoid":
+        method = ["hybrid", "hybrid", "midpoint", "axial"][rng.integers(4)]
+        path.updWrapSet().get(0).set_method(method)
     if second_wrap:
         # A second PathWrap that never engages (a 1 mm sphere 10 m away): with two wraps OpenSim
         # no longer flags the wrap as single and iterates the cylinder's tangent points.
@@ -138,6 +155,7 @@ def run_case(kind, rng, second_wrap=False):
         "p1": list(p1l),
         "p2": list(p2l),
         "length": length,
+        "method": method,
     }
     if current.getSize() == 4:
         pw = gp.getWrapSet().get(0)
@@ -152,17 +170,17 @@ def run_case(kind, rng, second_wrap=False):
             r2=list(r.T @ (r2g - trans)),
             surface_length=surface,
             n_wrap_pts=npts,
-            method=pw.getMethodName(),
         )
+        assert pw.getMethodName() == method, (pw.getMethodName(), method)
     else:
         row.update(wrapped=0, r1=[math.nan] * 3, r2=[math.nan] * 3,
-                   surface_length=0.0, n_wrap_pts=0, method="")
+                   surface_length=0.0, n_wrap_pts=0)
     return row
 
 
 def write(kind, rows, suffix=""):
     ndims = len(rows[0]["dims"])
-    header = ["case"] + [f"dim{i}" for i in range(ndims)] + ["quadrant"]
+    header = ["case"] + [f"dim{i}" for i in range(ndims)] + ["quadrant", "method"]
     for name in ["rot", "trans", "p1_ground", "p2_ground", "p1", "p2"]:
         header += [f"{name}_{c}" for c in "xyz"]
     header += ["wrapped", "length", "surface_length", "n_wrap_pts"]
@@ -174,7 +192,7 @@ def write(kind, rows, suffix=""):
                 "crates/musculo/scripts/wrap_reference.py (seed {SEED})\n".replace("{SEED}", str(SEED)))
         w.writerow(header)
         for i, row in enumerate(rows):
-            vals = [i] + [repr(float(x)) for x in row["dims"]] + [row["quadrant"]]
+            vals = [i] + [repr(float(x)) for x in row["dims"]] + [row["quadrant"], row["method"]]
             for name in ["rot", "trans", "p1_ground", "p2_ground", "p1", "p2"]:
                 vals += [repr(float(x)) for x in row[name]]
             vals += [row["wrapped"], repr(float(row["length"])), repr(float(row["surface_length"])),

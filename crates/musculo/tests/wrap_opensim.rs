@@ -32,7 +32,10 @@ impl Case {
         self.0["wrapped"] == "1"
     }
     fn id(&self) -> String {
-        format!("case {} (quadrant {})", self.0["case"], self.0["quadrant"])
+        format!(
+            "case {} (quadrant {}, method {})",
+            self.0["case"], self.0["quadrant"], self.0["method"]
+        )
     }
 }
 
@@ -75,8 +78,17 @@ fn check(case: &Case, result: &WrapResult, tol: f64, worst: &mut f64, failures: 
         (true, WrapResult::Wrapped(w)) => {
             let d1 = (w.tangent1 - case.v("r1")).norm();
             let d2 = (w.tangent2 - case.v("r2")).norm();
-            let dl = (w.total_length(&p1, &p2) - opensim_length).abs();
-            let ds = (w.surface_length - case.f("surface_length")).abs();
+            // OpenSim's ellipsoid polyline is NaN in rare cases (see `WrapEllipsoid::wrap_line`);
+            // agreeing on NaN counts as agreeing.
+            let diff = |a: f64, b: f64| {
+                if a.is_nan() && b.is_nan() {
+                    0.0
+                } else {
+                    (a - b).abs()
+                }
+            };
+            let dl = diff(w.total_length(&p1, &p2), opensim_length);
+            let ds = diff(w.surface_length, case.f("surface_length"));
             *worst = worst.max(d1).max(d2).max(dl).max(ds);
             if !(d1 < tol && d2 < tol && dl < tol && ds < tol) {
                 failures.push(format!(
@@ -225,7 +237,7 @@ fn ellipsoid_matches_opensim_within_1e_6_m() {
             &case.v("p1"),
             &case.v("p2"),
             case.quadrant(),
-            WrapMethod::Hybrid,
+            WrapMethod::parse(&case.0["method"]).unwrap(),
         );
         check(case, &result, 1e-6, &mut worst, &mut failures);
         wrapped += usize::from(case.wrapped());

@@ -56,6 +56,10 @@ impl WrapEllipsoid {
     /// then `mandatory`), over the section of the ellipsoid by the plane through `p1`, `p2` and
     /// a surface point chosen by `method`; with a quadrant, that point is reflected to the
     /// active side and the path goes round the far side if its ends would turn back.
+    ///
+    /// Where the plane's section is traced from a centre point outside the ellipsoid (a plane
+    /// grazing the surface), some rays miss it and OpenSim's `surface_length` is NaN; so is it
+    /// here (1 of the 160 reference cases). Callers should treat a NaN length as a failed wrap.
     pub fn wrap_line(
         &self,
         p1: &V3,
