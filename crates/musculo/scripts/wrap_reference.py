@@ -18,7 +18,8 @@ Run from the repository root (needs `pip install opensim==4.6 numpy`):
 
 It rewrites crates/musculo/reference/wrap_{cylinder,ellipsoid,sphere}.csv and
 wrap_cylinder_two_wraps.csv (the same kind of cases with a second, never engaging PathWrap on
-the path, which changes how OpenSim settles the cylinder's tangent points).
+the path, which changes how OpenSim settles the cylinder's tangent points), and wrap_*_moment_arms.csv: paths from ground over the object
+to a body on a PinJoint, with OpenSim's length and moment arm about the pin.
 """
 
 import csv
@@ -178,6 +179,93 @@ def run_case(kind, rng, second_wrap=False):
     return row
 
 
+def run_moment_arm_case(kind, rng, second_wrap=False):
+    """A path from ground over the wrap object (on ground) to a body on a PinJoint: OpenSim's
+    length and moment arm about the pin, with the pin axis and a point on it in the wrap frame."""
+    model = osim.Model()
+    ground = model.getGround()
+    wrap, dims, scale = make_wrap(kind, rng)
+    quadrant = QUADRANTS[rng.integers(len(QUADRANTS))]
+    rot = rng.uniform(-math.pi, math.pi, 3)
+    trans = rng.uniform(-0.1, 0.1, 3)
+    wrap.setName("wrap")
+    wrap.set_xyz_body_rotation(osim.Vec3(*rot))
+    wrap.set_translation(osim.Vec3(*trans))
+    wrap.set_quadrant(quadrant)
+    ground.addWrapObject(wrap)
+    r = body_fixed_xyz(rot)
+
+    pin_location = trans + rng.normal(size=3) * 0.1
+    pin_orientation = rng.uniform(-math.pi, math.pi, 3)
+    arm = osim.Body("arm", 1.0, osim.Vec3(0), osim.Inertia(0.01))
+    model.addBody(arm)
+    pin = osim.PinJoint("pin", ground, osim.Vec3(*pin_location), osim.Vec3(*pin_orientation),
+                        arm, osim.Vec3(0), osim.Vec3(0))
+    model.addJoint(pin)
+    q = rng.uniform(-1.0, 1.0)
+
+    p1l, p2l = sample_points(rng, scale, kind, quadrant)
+    p1g = r @ p1l + trans
+    p2g = r @ p2l + trans
+    # p2's station on the arm at angle q: ground = R_P Rz(q) x + c
+    rp = body_fixed_xyz(pin_orientation)
+    rz = body_fixed_xyz([0.0, 0.0, q])
+    p2_arm = (rp @ rz).T @ (p2g - pin_location)
+
+    spring = osim.PathSpring("spring", 1.0, 1.0, 0.0)
+    path = spring.updGeometryPath()
+    path.appendNewPathPoint("p1", ground, osim.Vec3(*p1g))
+    path.appendNewPathPoint("p2", arm, osim.Vec3(*p2_arm))
+    path.addPathWrap(wrap)
+    if second_wrap:
+        far = osim.WrapSphere()
+        far.setName("far")
+        far.set_radius(0.001)
+        far.set_translation(osim.Vec3(10.0, 10.0, 10.0))
+        ground.addWrapObject(far)
+        path.addPathWrap(far)
+    model.addForce(spring)
+    state = model.initSystem()
+    coord = pin.getCoordinate()
+    coord.setValue(state, q)
+    model.realizePosition(state)
+    gp = spring.getGeometryPath()
+    p2_now = np.array([gp.getPathPointSet().get(1).getLocationInGround(state)[i] for i in range(3)])
+    assert np.linalg.norm(p2_now - p2g) < 1e-12
+    return {
+        "dims": dims,
+        "quadrant": quadrant,
+        "p1": list(r.T @ (p1g - trans)),
+        "p2": list(r.T @ (p2g - trans)),
+        "axis": list(r.T @ (rp @ np.array([0.0, 0.0, 1.0]))),
+        "pivot": list(r.T @ (pin_location - trans)),
+        "wrapped": int(gp.getCurrentPath(state).getSize() == 4),
+        "length": gp.getLength(state),
+        "moment_arm": gp.computeMomentArm(state, coord),
+    }
+
+
+def write_moment_arms(name, rows):
+    ndims = len(rows[0]["dims"])
+    header = ["case"] + [f"dim{i}" for i in range(ndims)] + ["quadrant"]
+    for key in ["p1", "p2", "axis", "pivot"]:
+        header += [f"{key}_{c}" for c in "xyz"]
+    header += ["wrapped", "length", "moment_arm"]
+    path = os.path.join(OUT_DIR, f"wrap_{name}_moment_arms.csv")
+    with open(path, "w", newline="") as f:
+        f.write(f"# OpenSim {osim.__version__} {name} moment arms about a PinJoint; written by "
+                f"crates/musculo/scripts/wrap_reference.py (seed {SEED})\n")
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(header)
+        for i, row in enumerate(rows):
+            vals = [i] + [repr(float(x)) for x in row["dims"]] + [row["quadrant"]]
+            for key in ["p1", "p2", "axis", "pivot"]:
+                vals += [repr(float(x)) for x in row[key]]
+            vals += [row["wrapped"], repr(float(row["length"])), repr(float(row["moment_arm"]))]
+            w.writerow(vals)
+    print(f"{path}: {len(rows)} cases, {sum(r['wrapped'] for r in rows)} wrapped")
+
+
 def write(kind, rows, suffix=""):
     ndims = len(rows[0]["dims"])
     header = ["case"] + [f"dim{i}" for i in range(ndims)] + ["quadrant", "method"]
@@ -214,6 +302,13 @@ def main():
     rng = np.random.default_rng(SEED + 10)
     rows = [run_case("cylinder", rng, second_wrap=True) for _ in range(160)]
     write("cylinder", rows, "_two_wraps")
+    for k, (name, kind, second) in enumerate([("cylinder", "cylinder", False),
+                                              ("cylinder_two_wraps", "cylinder", True),
+                                              ("ellipsoid", "ellipsoid", False),
+                                              ("sphere", "sphere", False)]):
+        rng = np.random.default_rng(SEED + 20 + k)
+        rows = [run_moment_arm_case(kind, rng, second) for _ in range(80)]
+        write_moment_arms(name, rows)
 
 
 if __name__ == "__main__":

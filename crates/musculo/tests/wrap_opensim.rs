@@ -258,3 +258,72 @@ fn ellipsoid_matches_opensim_within_1e_6_m() {
         cases.len()
     );
 }
+
+/// OpenSim's moment arm of a path from ground over the wrap object to a body turning about a
+/// pin, against `-dL/dq` from the envelope gradient: `-(g2 . (axis x (p2 - pivot)))`.
+fn check_moment_arms(name: &str, wrap: impl Fn(&Case, &Vector3<f64>, &Vector3<f64>) -> WrapResult) {
+    let cases = read_cases(&format!("{name}_moment_arms"));
+    let (mut worst_length, mut worst_arm) = (0.0f64, 0.0f64);
+    let mut failures = Vec::new();
+    for case in &cases {
+        let (p1, p2) = (case.v("p1"), case.v("p2"));
+        let velocity = case.v("axis").cross(&(p2 - case.v("pivot")));
+        let result = wrap(case, &p1, &p2);
+        let (length, g2) = match &result {
+            WrapResult::Wrapped(w) => (w.total_length(&p1, &p2), w.length_gradient(&p1, &p2).1),
+            _ => ((p2 - p1).norm(), (p2 - p1).normalize()),
+        };
+        if result.wrapped().is_some() != case.wrapped() {
+            failures.push(format!(
+                "{}: OpenSim wrapped = {}, arthro gave {result:?}",
+                case.id(),
+                case.wrapped()
+            ));
+            continue;
+        }
+        let dl = (length - case.f("length")).abs();
+        let da = (-g2.dot(&velocity) - case.f("moment_arm")).abs();
+        worst_length = worst_length.max(dl);
+        worst_arm = worst_arm.max(da);
+        if dl >= 1e-6 || da >= 1e-6 {
+            failures.push(format!(
+                "{}: length off by {dl:.3e} m, moment arm by {da:.3e} m",
+                case.id()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases differ:\n{}",
+        failures.len(),
+        cases.len(),
+        failures.join("\n")
+    );
+    eprintln!(
+        "{name} moment arms: {} cases, worst length {worst_length:.2e} m, moment arm {worst_arm:.2e} m",
+        cases.len()
+    );
+}
+
+#[test]
+fn moment_arms_are_opensims_within_1e_6_m() {
+    check_moment_arms("cylinder", |c, p1, p2| {
+        let cylinder = WrapCylinder::new(c.f("dim0"), c.f("dim1")).unwrap();
+        cylinder.wrap_line(p1, p2, c.quadrant(), CylinderTangency::SingleWrap)
+    });
+    check_moment_arms("cylinder_two_wraps", |c, p1, p2| {
+        let cylinder = WrapCylinder::new(c.f("dim0"), c.f("dim1")).unwrap();
+        cylinder.wrap_line(p1, p2, c.quadrant(), CylinderTangency::Iterated)
+    });
+    check_moment_arms("ellipsoid", |c, p1, p2| {
+        let radii = Vector3::new(c.f("dim0"), c.f("dim1"), c.f("dim2"));
+        WrapEllipsoid::new(radii)
+            .unwrap()
+            .wrap_line(p1, p2, c.quadrant(), WrapMethod::Hybrid)
+    });
+    check_moment_arms("sphere", |c, p1, p2| {
+        WrapSphere::new(c.f("dim0"))
+            .unwrap()
+            .wrap_line(p1, p2, c.quadrant())
+    });
+}

@@ -34,15 +34,34 @@
 //!   the plane section (`CalcDistanceOnEllipsoid`): OpenSim's number, not the geodesic.
 //!
 //! ## Derivative of the length (moment arms)
-//! The total length `L = |p1 - t1| + s(t1, t2) + |t2 - p2|` is, for a geodesic, the minimum over
-//! the tangent points; by the envelope theorem its derivative with respect to an end point is the
-//! partial derivative with the tangent points held fixed:
+//! The total length `L = |p1 - t1| + s(t1, t2) + |t2 - p2|` is, for a shortest path, the
+//! minimum over the tangent points; by the envelope theorem its derivative with respect to an
+//! end point is the partial derivative with the tangent points held fixed:
 //! `dL/dp1 = (p1 - t1) / |p1 - t1|` and `dL/dp2 = (p2 - t2) / |p2 - t2|`
 //! ([`WrapPath::length_gradient`]), the unit vectors from the tangent points towards the end
-//! points. This is also what OpenSim's moment-arm solver uses (the path's point force
-//! directions). It is exact for the sphere (a geodesic); OpenSim's cylinder and ellipsoid paths
-//! are only near-geodesics, so there it holds as far as they are (`tests/wrap_derivative.rs`
-//! measures it against finite differences).
+//! points. A path module gets a moment arm from it as `-(dL/dp . dp/dq)` summed over the end
+//! points (and wrap bodies) that move with `q`.
+//!
+//! This is exactly how OpenSim 4.6 computes moment arms (its moment-arm solver applies the
+//! tension along the path's straight parts): `tests/wrap_opensim.rs` reproduces
+//! `GeometryPath::computeMomentArm` about a pin joint to 1e-14 m for all four settings. It is
+//! the true derivative of the length where the wrap is a shortest path: the sphere, and the
+//! cylinder for paths normal to its axis (`tests/wrap_derivative.rs`, against finite
+//! differences). OpenSim's other paths are only near-shortest, so its moment arms differ from
+//! `-dL/dq` of its own lengths; the envelope gradient against central differences of the length
+//! (h = 1e-4 m, 500 cases with end points 5.5 to 12 cm from 3 cm objects, lines 1 to 2.7 cm from
+//! their centre; `cargo test --release -p arthro-musculo --test wrap_derivative -- --ignored
+//! --nocapture`):
+//!
+//! | wrap | median | 95th percentile | max |
+//! |---|---|---|---|
+//! | cylinder, one wrap on the path (no tangency iteration) | 7.2e-3 | 9.5e-2 | 4.6e-1 |
+//! | cylinder, two or more wraps (0.1 degree tangency) | 5.5e-4 | 1.7e-3 | 2.4e-3 |
+//! | ellipsoid, hybrid | 1.3e-2 | 2.3e-1 | 1.2 (a jump of its wrapping plane) |
+//!
+//! (dimensionless: multiply by the lever arm for a moment-arm error). A check that a moment arm
+//! equals `-dL/dq` of the length therefore holds for OpenSim's numbers only as far as this table
+//! says; matching OpenSim's moment arms needs this gradient, not a derivative of the length.
 
 mod cylinder;
 mod ellipsoid;
