@@ -20,8 +20,10 @@ const MAX_ITERATIONS: usize = 100;
 const SEGMENT_LENGTH: f64 = 0.002;
 
 /// How OpenSim 4.6 settles a cylinder's tangent points, which depends on the path: OpenSim
-/// flags a wrap as single (`WrapResult::singleWrap`) when the path has one `PathWrap`, and then
-/// skips the tangency iteration.
+/// flags a wrap as single (`WrapResult::singleWrap`, "a single wrap object to be considered so
+/// we can optimize") when the path has one `PathWrap`, and then skips the tangency iteration.
+/// The references with one and with two `PathWrap`s on the path (`reference/wrap_cylinder*.csv`)
+/// each agree with one of these to 1e-13 m and with the other only to about 1e-2 m.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CylinderTangency {
     /// The path has exactly one `PathWrap`: the tangent points of the apex-plane construction

@@ -74,6 +74,46 @@ pub use sphere::WrapSphere;
 
 use nalgebra::Vector3;
 
+/// Any of OpenSim's wrap surfaces, in its own frame, for a path module that holds wrap objects
+/// of several kinds.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum WrapSurface {
+    /// `WrapCylinder`.
+    Cylinder(WrapCylinder),
+    /// `WrapEllipsoid`.
+    Ellipsoid(WrapEllipsoid),
+    /// `WrapSphere`.
+    Sphere(WrapSphere),
+}
+
+impl WrapSurface {
+    /// Wrap the segment `p1 -> p2` (wrap frame, m) as OpenSim 4.6 does for a path whose
+    /// `PathWrapSet` holds `wraps_on_path` wraps (it settles a cylinder's tangent points only
+    /// when there are two or more, see [`CylinderTangency`]). `method` is used by the ellipsoid
+    /// only.
+    pub fn wrap_line(
+        &self,
+        p1: &Vector3<f64>,
+        p2: &Vector3<f64>,
+        quadrant: Quadrant,
+        method: WrapMethod,
+        wraps_on_path: usize,
+    ) -> WrapResult {
+        match self {
+            WrapSurface::Cylinder(c) => {
+                let tangency = if wraps_on_path > 1 {
+                    CylinderTangency::Iterated
+                } else {
+                    CylinderTangency::SingleWrap
+                };
+                c.wrap_line(p1, p2, quadrant, tangency)
+            }
+            WrapSurface::Ellipsoid(e) => e.wrap_line(p1, p2, quadrant, method),
+            WrapSurface::Sphere(s) => s.wrap_line(p1, p2, quadrant),
+        }
+    }
+}
+
 /// What was wrong with a wrap object's or a path wrap's definition.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -280,5 +320,123 @@ impl WrapPath {
             if n > 0.0 { v / n } else { Vector3::zeros() }
         };
         (unit(p1 - self.tangent1), unit(p2 - self.tangent2))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quadrant_accepts_opensims_spellings_and_names_a_wrong_one() {
+        for (s, q) in [
+            ("all", Quadrant::All),
+            ("Unassigned", Quadrant::All),
+            ("x", Quadrant::PosX),
+            ("+X", Quadrant::PosX),
+            ("-x", Quadrant::NegX),
+            ("y", Quadrant::PosY),
+            ("-Y", Quadrant::NegY),
+            ("+z", Quadrant::PosZ),
+            ("-z", Quadrant::NegZ),
+        ] {
+            assert_eq!(Quadrant::parse(s), Ok(q), "{s}");
+        }
+        assert_eq!(Quadrant::PosY.axis_sign(), Some((1, 1)));
+        assert_eq!(Quadrant::NegZ.axis_sign(), Some((2, -1)));
+        let err = Quadrant::parse("xy").unwrap_err();
+        assert_eq!(err, WrapError::InvalidQuadrant("xy".into()));
+        assert!(err.to_string().contains("'xy'"));
+    }
+
+    #[test]
+    fn method_parses_any_case_and_rejects_others() {
+        assert_eq!(WrapMethod::parse("Hybrid"), Ok(WrapMethod::Hybrid));
+        assert_eq!(WrapMethod::parse("MIDPOINT"), Ok(WrapMethod::Midpoint));
+        assert_eq!(WrapMethod::parse("axial"), Ok(WrapMethod::Axial));
+        assert!(matches!(
+            WrapMethod::parse("fan"),
+            Err(WrapError::InvalidMethod(_))
+        ));
+    }
+
+    #[test]
+    fn range_maps_opensims_one_based_bounds_to_point_indices() {
+        assert_eq!(WrapRange::default().point_indices(5), Some((0, 4)));
+        assert_eq!(
+            WrapRange { start: 2, end: 4 }.point_indices(5),
+            Some((1, 3))
+        );
+        assert_eq!(
+            WrapRange { start: 3, end: -1 }.point_indices(5),
+            Some((2, 4))
+        );
+        assert_eq!(
+            WrapRange { start: -1, end: 2 }.point_indices(5),
+            Some((0, 1))
+        );
+        // an end beyond the path is clamped; a range without a segment has none
+        assert_eq!(
+            WrapRange { start: 1, end: 9 }.point_indices(3),
+            Some((0, 2))
+        );
+        assert_eq!(WrapRange { start: 3, end: 3 }.point_indices(5), None);
+        assert_eq!(WrapRange::default().point_indices(1), None);
+    }
+
+    #[test]
+    fn dimensions_must_be_positive_and_finite() {
+        assert!(matches!(
+            WrapCylinder::new(-0.01, 0.1),
+            Err(WrapError::InvalidDimension { what: "radius", .. })
+        ));
+        assert!(matches!(
+            WrapCylinder::new(0.01, f64::NAN),
+            Err(WrapError::InvalidDimension { what: "length", .. })
+        ));
+        assert!(WrapSphere::new(0.0).is_err());
+        let err = WrapEllipsoid::new(Vector3::new(0.01, 0.0, 0.02)).unwrap_err();
+        assert_eq!(
+            err,
+            WrapError::InvalidDimension {
+                what: "dimensions[1]",
+                value: 0.0
+            }
+        );
+    }
+
+    #[test]
+    fn surface_dispatch_follows_the_number_of_wraps_on_the_path() {
+        let cylinder = WrapCylinder::new(0.03, 0.3).unwrap();
+        let surface = WrapSurface::Cylinder(cylinder);
+        let (p1, p2) = (
+            Vector3::new(-0.08, 0.01, 0.03),
+            Vector3::new(0.07, 0.02, -0.04),
+        );
+        let via = |n| surface.wrap_line(&p1, &p2, Quadrant::All, WrapMethod::Hybrid, n);
+        let direct = |t| cylinder.wrap_line(&p1, &p2, Quadrant::All, t);
+        assert_eq!(via(1), direct(CylinderTangency::SingleWrap));
+        assert_eq!(via(3), direct(CylinderTangency::Iterated));
+        assert_ne!(
+            via(1),
+            via(2),
+            "the two settings give different tangent points here"
+        );
+    }
+
+    #[test]
+    fn length_gradient_is_the_unit_vectors_from_the_tangent_points() {
+        let path = WrapPath {
+            mandatory: true,
+            tangent1: Vector3::new(0.0, 1.0, 0.0),
+            tangent2: Vector3::new(1.0, 0.0, 0.0),
+            surface_length: 1.5,
+            surface_points: vec![],
+        };
+        let (p1, p2) = (Vector3::new(0.0, 1.0, 2.0), Vector3::new(4.0, 0.0, 0.0));
+        let (g1, g2) = path.length_gradient(&p1, &p2);
+        assert_eq!((g1, g2), (Vector3::z(), Vector3::x()));
+        assert_eq!(path.total_length(&p1, &p2), 2.0 + 1.5 + 3.0);
+        assert_eq!(path.length_change(&p1, &p2), 6.5 - (p2 - p1).norm());
     }
 }
