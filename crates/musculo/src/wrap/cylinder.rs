@@ -23,7 +23,8 @@ const SEGMENT_LENGTH: f64 = 0.002;
 /// flags a wrap as single (`WrapResult::singleWrap`, "a single wrap object to be considered so
 /// we can optimize") when the path has one `PathWrap`, and then skips the tangency iteration.
 /// The references with one and with two `PathWrap`s on the path (`reference/wrap_cylinder*.csv`)
-/// each agree with one of these to 1e-13 m and with the other only to about 1e-2 m.
+/// agree with the matching setting to 1e-13 m; on the one-wrap references the iterated setting
+/// is off by up to 1.1e-2 m in length.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum CylinderTangency {
     /// The path has exactly one `PathWrap`: the tangent points of the apex-plane construction

@@ -9,8 +9,9 @@
 //! length of the wrapped part on the surface and points along it for display.
 //!
 //! Which segment of a path a wrap may act on is [`WrapRange`] (OpenSim's `PathWrap` `range`),
-//! applied by the path module; the ellipsoid's choice of wrapping plane is the `PathWrap`
-//! [`WrapMethod`].
+//! applied by the path module, which then lets [`choose_segment`] pick the segment OpenSim
+//! would; the ellipsoid's choice of wrapping plane is the `PathWrap` [`WrapMethod`];
+//! [`WrapSurface`] holds any of the three surfaces.
 //!
 //! ## Algorithms (learned from OpenSim 4.6's `Simulation/Wrap` sources, written anew)
 //! - **Cylinder** (`WrapCylinder::wrapLine`): the end points are projected on the plane normal to
@@ -32,6 +33,31 @@
 //!   (`calcTangentPoint`) on four equations (in the plane, on the surface, tangent line from the
 //!   end point). The wrapped length is that of a polyline of at most 499 chords of about 1 mm on
 //!   the plane section (`CalcDistanceOnEllipsoid`): OpenSim's number, not the geodesic.
+//!
+//! `WrapTorus` is not implemented (its closest point on the torus circle comes from MINPACK's
+//! `lmdif` at a 1e-4 tolerance, which would have to be reproduced step by step to agree); a path
+//! module should list it as not understood.
+//!
+//! ## Checked against OpenSim 4.6
+//! `scripts/wrap_reference.py` builds one-body models with the OpenSim API (random poses of the
+//! wrap object, all quadrants, all ellipsoid methods, lines that miss, cross, start inside, or
+//! lie on the inactive side) and writes `reference/wrap_*.csv`; `tests/wrap_opensim.rs` compares
+//! whether the path wraps, the tangent points, the surface length and the path length: worst
+//! differences 5e-14 m (cylinder, 400 cases), 5e-16 m (ellipsoid, 160), 2e-15 m (sphere, 160),
+//! and moment arms about a pin joint 8e-15 m (320). OpenSim behaviours kept so that the numbers
+//! agree, which a caller may want to know:
+//! - a quadrant-constrained cylinder wrap that goes the long way round uses `2 pi - theta` of a
+//!   *signed* angle, so it can exceed a full turn; with a quadrant the cylinder's path can also
+//!   differ when `p1` and `p2` are swapped (the candidate pair is chosen from `p1`'s side);
+//! - OpenSim's sphere code gives a far-side wrap (quadrant-constrained, more than half a great
+//!   circle) a negative `surface_length`; kept, though no reference or property case reached it;
+//! - an ellipsoid wrap whose plane grazes the surface has a NaN `surface_length`;
+//! - the ellipsoid's length jumps (by millimetres) where its wrapping plane flips, for lines
+//!   passing close to the centre.
+//!
+//! The display points are this module's own (the surface path sampled every 1 to 2 mm, both
+//! tangent points included); OpenSim's differ (its sphere samples an angle converted from
+//! degrees twice, its cylinder leaves out the last point).
 //!
 //! ## Derivative of the length (moment arms)
 //! The total length `L = |p1 - t1| + s(t1, t2) + |t2 - p2|` is, for a shortest path, the
@@ -66,10 +92,12 @@
 mod cylinder;
 mod ellipsoid;
 mod math;
+mod segments;
 mod sphere;
 
 pub use cylinder::{CylinderTangency, WrapCylinder};
 pub use ellipsoid::WrapEllipsoid;
+pub use segments::choose_segment;
 pub use sphere::WrapSphere;
 
 use nalgebra::Vector3;
