@@ -274,20 +274,22 @@ impl WrapCylinder {
                 |start: &V3, t: f64| rotate(start, &dn, sense * t * theta) + dn * (t * axial_dist);
 
             let segments = ((length / SEGMENT_LENGTH) as usize).max(1);
-            let mut points = Vec::with_capacity(segments + 1);
-            for i in 0..segments {
-                let t = i as f64 / segments as f64;
+            // OpenSim checks the tangency while sampling, at the second sample (t = 1/n) and
+            // its mirror (t = 1 - 1/n), and restarts if either end moved; the samples do not
+            // depend on the check otherwise, so they are taken once it passes.
+            if iterate && segments > 1 && iterations < MAX_ITERATIONS {
+                let t = 1.0 / segments as f64;
                 let w = point(r1, t);
-                if iterate && i == 1 && iterations < MAX_ITERATIONS {
-                    let moved1 = adjust_tangent_point(p1, &dn, r1, &w);
-                    let moved2 = adjust_tangent_point(p2, &dn, r2, &point(r1, 1.0 - t));
-                    if moved1 || moved2 {
-                        iterations += 1;
-                        continue 'restart;
-                    }
+                let moved1 = adjust_tangent_point(p1, &dn, r1, &w);
+                let moved2 = adjust_tangent_point(p2, &dn, r2, &point(r1, 1.0 - t));
+                if moved1 || moved2 {
+                    iterations += 1;
+                    continue 'restart;
                 }
-                points.push(w);
             }
+            let mut points: Vec<V3> = (0..segments)
+                .map(|i| point(r1, i as f64 / segments as f64))
+                .collect();
             points.push(*r2);
             return (length, points);
         }
