@@ -49,9 +49,35 @@ def unit(rng):
     return v / np.linalg.norm(v)
 
 
-def sample_points(rng, scale, kind, quadrant):
+def surface_point(kind, dims, direction):
+    """A point of the surface along `direction` from the centre (from the axis: cylinder)."""
+    if kind == "ellipsoid":
+        return direction / np.linalg.norm(direction / np.asarray(dims))
+    if kind == "cylinder":
+        radial = np.array([direction[0], direction[1], 0.0])
+        return radial / np.linalg.norm(radial) * dims[0] + np.array([0.0, 0.0, direction[2]])
+    return direction / np.linalg.norm(direction) * dims[0]
+
+
+def sample_points(rng, scale, kind, quadrant, dims):
     """Two points in the wrap frame: mostly on opposite sides of the object."""
     u = rng.random()
+    if u > 0.85:
+        # edge cases: an end point just off the surface, or a line that barely enters it
+        d1 = unit(rng)
+        d2 = -d1 + 0.8 * unit(rng)
+        if rng.random() < 0.5:
+            p1 = surface_point(kind, dims, d1) * (1.0 + rng.uniform(0.002, 0.05))
+            p2 = d2 / np.linalg.norm(d2) * scale * rng.uniform(1.5, 4.0)
+        else:
+            n = unit(rng)
+            along = unit(rng)
+            along -= n * (n @ along)
+            along /= np.linalg.norm(along)
+            rim = surface_point(kind, dims, n) * (1.0 - rng.uniform(0.0, 0.02))
+            p1 = rim - along * scale * rng.uniform(1.5, 4.0)
+            p2 = rim + along * scale * rng.uniform(1.5, 4.0)
+        return p1, p2
     if quadrant != "all" and u < 0.3:
         # both points on the inactive side, the line through or near the object: the path
         # must go round the active side, often the far way
@@ -113,7 +139,7 @@ def run_case(kind, rng, second_wrap=False):
     ground.addWrapObject(wrap)
 
     r = body_fixed_xyz(rot)
-    p1l, p2l = sample_points(rng, scale, kind, quadrant)
+    p1l, p2l = sample_points(rng, scale, kind, quadrant, dims)
     p1g = r @ p1l + trans
     p2g = r @ p2l + trans
     # the wrap frame coordinates exactly as the Rust side receives them
@@ -204,7 +230,7 @@ def run_moment_arm_case(kind, rng, second_wrap=False):
     model.addJoint(pin)
     q = rng.uniform(-1.0, 1.0)
 
-    p1l, p2l = sample_points(rng, scale, kind, quadrant)
+    p1l, p2l = sample_points(rng, scale, kind, quadrant, dims)
     p1g = r @ p1l + trans
     p2g = r @ p2l + trans
     # p2's station on the arm at angle q: ground = R_P Rz(q) x + c
