@@ -43,9 +43,10 @@
 //! wrap object, all quadrants, all ellipsoid methods, lines that miss, cross, start inside, or
 //! lie on the inactive side) and writes `reference/wrap_*.csv`; `tests/wrap_opensim.rs` compares
 //! whether the path wraps, the tangent points, the surface length and the path length: worst
-//! differences 5e-14 m (cylinder, 400 cases), 5e-16 m (ellipsoid, 160), 2e-15 m (sphere, 160),
-//! and moment arms about a pin joint 8e-15 m (320). OpenSim behaviours kept so that the numbers
-//! agree, which a caller may want to know:
+//! differences 7e-15 m (cylinder, 400 cases with one or two wraps on the path), 3e-16 m
+//! (ellipsoid, 160), 3e-14 m (sphere, 160); moment arms about a pin joint 1.1e-14 m and their
+//! path lengths 7.5e-12 m (320). OpenSim behaviours kept so that the numbers
+//! //! agree, which a caller may want to know:
 //! - a quadrant-constrained cylinder wrap that goes the long way round uses `2 pi - theta` of a
 //!   *signed* angle, so it can exceed a full turn; with a quadrant the cylinder's path can also
 //!   differ when `p1` and `p2` are swapped (the candidate pair is chosen from `p1`'s side);
