@@ -1,5 +1,6 @@
 //! OpenSim musculoskeletal models in Rust: the `.osim` reader, multibody kinematics (body poses,
 //! velocities, accelerations, point Jacobians), muscle and ligament path lengths and moment arms,
+//! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
 //! and inverse dynamics, checked against OpenSim 4.6.
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
@@ -44,6 +45,7 @@ pub use osim::{parse_model, read_model};
 pub mod kinematics;
 pub mod motion;
 pub mod path;
+pub mod wrap;
 
 pub use kinematics::Kinematics;
 pub use path::{PathEval, Straight, WrapContact, WrapSolver};
