@@ -1,6 +1,6 @@
 //! The hot paths of arthro-musculo on lenhart2015 (skipped with a message where the shared data
 //! is absent): posing the model, and all 120 paths' lengths with their moment arms about the
-//! six knee coordinates at one pose (straight segments; wrapping is wired in separately), and
+//! six knee coordinates at one pose (with OpenSim wrapping), and
 //! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass; files read once,
 //! outside the timing).
 //!
@@ -13,7 +13,7 @@ use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::CoordinateTrajectory;
 use arthro_musculo::path::length_and_moment_arms;
-use arthro_musculo::{Kinematics, Straight, read_model};
+use arthro_musculo::{Kinematics, OpenSimWrapping, read_model};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 fn bench_paths(c: &mut Criterion) {
@@ -45,7 +45,7 @@ fn bench_paths(c: &mut Criterion) {
             let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
             let mut total = 0.0;
             for p in &model.paths {
-                let (eval, arms) = length_and_moment_arms(&kin, p, &knee, &Straight);
+                let (eval, arms) = length_and_moment_arms(&kin, p, &knee, &OpenSimWrapping);
                 total += eval.length + arms[0];
             }
             total

@@ -48,4 +48,4 @@ pub mod path;
 pub mod wrap;
 
 pub use kinematics::Kinematics;
-pub use path::{PathEval, Straight, WrapContact, WrapSolver};
+pub use path::{OpenSimWrapping, PathEval, Straight, WrapContact, WrapSolver};

@@ -4,14 +4,22 @@
 //! A path is the polyline through its active points (a `ConditionalPathPoint` counts while its
 //! coordinate is inside its range; a `MovingPathPoint` moves with its coordinates). Wrapping
 //! enters through one seam, [`WrapSolver`]: for each `PathWrap` the solver is given the wrap
-//! object and the segment's end points in the object's frame and returns the tangent points
-//! and the arc length when the wrap is active. [`Straight`] wraps nothing; the wrapping
-//! geometry lives in its own module and is passed in by the caller.
+//! object and a segment's end points in the object's frame and returns the tangent points and
+//! the length on the surface when the wrap is active. [`OpenSimWrapping`] applies the geometry
+//! of [`crate::wrap`] (OpenSim 4.6's cylinder, ellipsoid and sphere); [`Straight`] wraps nothing.
+//!
+//! The wraps are applied as OpenSim's `GeometryPath::applyWrapObjects` does: in order, each to
+//! the segment of the current path (with the tangent points of earlier wraps) within its
+//! `range` whose straight line crosses the object, else to the wrapped segment that lengthens
+//! the path least; its two tangent points are then inserted, fixed to the wrap object's body.
+//! The moment arm is `-dL/dq` with the tangent points held fixed on the wrap body (the envelope
+//! gradient of the wrap module), which is what OpenSim's moment-arm solver computes.
 
 use nalgebra::Vector3;
 
 use crate::kinematics::Kinematics;
-use crate::model::{GeometryPath, PathPointKind, PathWrap, WrapObject};
+use crate::model::{GeometryPath, PathPointKind, PathWrap, Quadrant, WrapObject, WrapShape};
+use crate::wrap as w;
 
 /// What a wrap does to one straight segment, in the wrap object's frame (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -22,6 +30,9 @@ pub struct WrapContact {
     pub tangent_out: Vector3<f64>,
     /// Length along the object's surface between the two, m.
     pub arc_length: f64,
+    /// The straight segment itself crosses the object (OpenSim's mandatory wrap): this segment
+    /// is chosen over any other in the wrap's range.
+    pub mandatory: bool,
 }
 
 /// The seam through which wrapping geometry is applied to paths.
@@ -33,6 +44,7 @@ pub trait WrapSolver {
         &self,
         object: &WrapObject,
         wrap: &PathWrap,
+        wraps_on_path: usize,
         from: &Vector3<f64>,
         to: &Vector3<f64>,
     ) -> Option<WrapContact>;
@@ -52,6 +64,7 @@ impl WrapSolver for Straight {
         &self,
         _: &WrapObject,
         _: &PathWrap,
+        _: usize,
         _: &Vector3<f64>,
         _: &Vector3<f64>,
     ) -> Option<WrapContact> {
@@ -63,13 +76,65 @@ impl WrapSolver for Straight {
     }
 }
 
-/// A path point at one pose: where it is and how it moves with each coordinate.
+/// OpenSim 4.6's wrapping ([`crate::wrap`]): cylinders, ellipsoids and spheres. A `WrapTorus`
+/// (not implemented by the wrap module) never wraps; the reader lists no torus in lenhart2015.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenSimWrapping;
+
+impl WrapSolver for OpenSimWrapping {
+    fn wrap(
+        &self,
+        object: &WrapObject,
+        wrap: &PathWrap,
+        wraps_on_path: usize,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+    ) -> Option<WrapContact> {
+        let surface = match object.shape {
+            WrapShape::Cylinder { radius, length } => {
+                w::WrapSurface::Cylinder(w::WrapCylinder::new(radius, length).ok()?)
+            }
+            WrapShape::Ellipsoid { dimensions } => {
+                w::WrapSurface::Ellipsoid(w::WrapEllipsoid::new(dimensions).ok()?)
+            }
+            WrapShape::Sphere { radius } => {
+                w::WrapSurface::Sphere(w::WrapSphere::new(radius).ok()?)
+            }
+            WrapShape::Torus { .. } => return None,
+        };
+        let quadrant = match object.quadrant {
+            Quadrant::All => w::Quadrant::All,
+            Quadrant::PosX => w::Quadrant::PosX,
+            Quadrant::NegX => w::Quadrant::NegX,
+            Quadrant::PosY => w::Quadrant::PosY,
+            Quadrant::NegY => w::Quadrant::NegY,
+            Quadrant::PosZ => w::Quadrant::PosZ,
+            Quadrant::NegZ => w::Quadrant::NegZ,
+        };
+        let method = w::WrapMethod::parse(&wrap.method).unwrap_or_default();
+        match surface.wrap_line(from, to, quadrant, method, wraps_on_path) {
+            w::WrapResult::Wrapped(p) => Some(WrapContact {
+                tangent_in: p.tangent1,
+                tangent_out: p.tangent2,
+                arc_length: p.surface_length,
+                mandatory: p.mandatory,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// A point of the current path at one pose: where it is and how it moves with each coordinate.
 #[derive(Debug, Clone)]
 struct PointState {
     body: usize,
     position: Vector3<f64>,
     /// `d position / d q_c` contributed by a moving point's own functions.
     own: Vec<(usize, Vector3<f64>)>,
+    /// Index of the defined path point (`None` for a tangent point).
+    defined: Option<usize>,
+    /// For a tangent point: the `PathWrap` it belongs to.
+    wrap: Option<usize>,
 }
 
 /// A path evaluated at one pose.
@@ -77,7 +142,7 @@ struct PointState {
 pub struct PathEval {
     /// Length, m.
     pub length: f64,
-    /// Active points in ground (m), in order, wrap tangent points not included.
+    /// The current path in ground (m): active points with the tangent points of active wraps.
     pub points: Vec<Vector3<f64>>,
     /// How many wraps were active.
     pub active_wraps: usize,
@@ -88,8 +153,8 @@ pub struct PathEval {
 fn active_points(kin: &Kinematics, path: &GeometryPath) -> Vec<PointState> {
     let model = kin.model();
     let q = kin.coordinates();
-    let mut out = Vec::with_capacity(path.points.len());
-    for p in &path.points {
+    let mut out = Vec::with_capacity(path.points.len() + 2 * path.wraps.len());
+    for (k, p) in path.points.iter().enumerate() {
         let frame = &model.frames[p.frame];
         let pose = kin.frame_pose(p.frame);
         let mut location = p.location;
@@ -118,15 +183,106 @@ fn active_points(kin: &Kinematics, path: &GeometryPath) -> Vec<PointState> {
             body: frame.body,
             position: (pose * nalgebra::Point3::from(location)).coords,
             own,
+            defined: Some(k),
+            wrap: None,
         });
     }
     out
 }
 
-/// Length of `path` at the pose of `kin`, wraps applied by `wraps`.
-pub fn evaluate(kin: &Kinematics, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathEval {
-    let pts = active_points(kin, path);
-    let (length, active) = apply_wraps(kin, path, &pts, wraps);
+/// The current path: active points with the tangent points of the active wraps inserted, and
+/// the surface length of each wrap (indexed like `path.wraps`).
+fn current_path(
+    kin: &Kinematics,
+    path: &GeometryPath,
+    wraps: &dyn WrapSolver,
+) -> (Vec<PointState>, Vec<f64>) {
+    let mut pts = active_points(kin, path);
+    let mut surface = vec![0.0; path.wraps.len()];
+    if !wraps.evaluates_wraps() {
+        return (pts, surface);
+    }
+    let model = kin.model();
+    let n_defined = path.points.len();
+    for (k, wrap) in path.wraps.iter().enumerate() {
+        let obj = &model.wrap_objects[wrap.wrap_object];
+        if !obj.active {
+            continue;
+        }
+        let Some((first, last)) = (w::WrapRange {
+            start: wrap.range[0],
+            end: wrap.range[1],
+        })
+        .point_indices(n_defined) else {
+            continue;
+        };
+        let x = kin.frame_pose(obj.frame) * obj.in_frame;
+        let inv = x.inverse();
+        // Segments of the current path between the defined points `first..=last`.
+        let pos_first = pts
+            .iter()
+            .position(|p| p.defined.is_some_and(|d| d >= first));
+        let pos_last = pts
+            .iter()
+            .rposition(|p| p.defined.is_some_and(|d| d <= last));
+        let (Some(a), Some(b)) = (pos_first, pos_last) else {
+            continue;
+        };
+        let mut best: Option<(usize, WrapContact, f64)> = None;
+        for s in a..b {
+            if pts[s].wrap.is_some() && pts[s].wrap == pts[s + 1].wrap {
+                continue; // on the surface of an earlier wrap
+            }
+            let p1 = (inv * nalgebra::Point3::from(pts[s].position)).coords;
+            let p2 = (inv * nalgebra::Point3::from(pts[s + 1].position)).coords;
+            if let Some(c) = wraps.wrap(obj, wrap, path.wraps.len(), &p1, &p2) {
+                let change =
+                    (c.tangent_in - p1).norm() + c.arc_length + (p2 - c.tangent_out).norm()
+                        - (p2 - p1).norm();
+                if c.mandatory {
+                    best = Some((s, c, change));
+                    break;
+                }
+                if best.as_ref().is_none_or(|(_, _, b)| change < *b) {
+                    best = Some((s, c, change));
+                }
+            }
+        }
+        if let Some((s, c, _)) = best {
+            let body = model.frames[obj.frame].body;
+            let to_ground = |t: Vector3<f64>| (x * nalgebra::Point3::from(t)).coords;
+            let t = |p: Vector3<f64>| PointState {
+                body,
+                position: to_ground(p),
+                own: Vec::new(),
+                defined: None,
+                wrap: Some(k),
+            };
+            pts.insert(s + 1, t(c.tangent_out));
+            pts.insert(s + 1, t(c.tangent_in));
+            surface[k] = c.arc_length;
+        }
+    }
+    (pts, surface)
+}
+
+fn summarize(
+    path: &GeometryPath,
+    pts: &[PointState],
+    surface: &[f64],
+    wraps: &dyn WrapSolver,
+) -> PathEval {
+    let mut length = 0.0;
+    let mut active = 0;
+    for seg in pts.windows(2) {
+        match (seg[0].wrap, seg[1].wrap) {
+            (Some(a), Some(b)) if a == b => {
+                length += surface[a];
+                active += 1;
+            }
+            _ => length += (seg[1].position - seg[0].position).norm(),
+        }
+    }
     PathEval {
         length,
         points: pts.iter().map(|p| p.position).collect(),
@@ -135,20 +291,27 @@ pub fn evaluate(kin: &Kinematics, path: &GeometryPath, wraps: &dyn WrapSolver) -
     }
 }
 
+/// Length of `path` at the pose of `kin`, wraps applied by `wraps`.
+pub fn evaluate(kin: &Kinematics, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathEval {
+    let (pts, surface) = current_path(kin, path, wraps);
+    summarize(path, &pts, &surface, wraps)
+}
+
 /// Length and moment arms `-dL/dq_c` (m, or dimensionless for translational coordinates) of
-/// `path` about each coordinate in `coordinates`, straight segments only: with an active wrap
-/// the wrapped segment's moment arm is that of its straight chord (the lead of the wrap module
-/// replaces this where the tangent points are known).
+/// `path` about each coordinate in `coordinates`: the straight parts' unit vectors against the
+/// motion of their end points, tangent points moving with the wrap object's body.
 pub fn length_and_moment_arms(
     kin: &Kinematics,
     path: &GeometryPath,
     coordinates: &[usize],
     wraps: &dyn WrapSolver,
 ) -> (PathEval, Vec<f64>) {
-    let pts = active_points(kin, path);
-    let (length, active) = apply_wraps(kin, path, &pts, wraps);
+    let (pts, surface) = current_path(kin, path, wraps);
     let mut arms = vec![0.0; coordinates.len()];
     for w in pts.windows(2) {
+        if w[0].wrap.is_some() && w[0].wrap == w[1].wrap {
+            continue;
+        }
         let d = w[1].position - w[0].position;
         let n = d.norm();
         if n == 0.0 {
@@ -160,15 +323,7 @@ pub fn length_and_moment_arms(
             arms[k] -= u.dot(&dv);
         }
     }
-    (
-        PathEval {
-            length,
-            points: pts.iter().map(|p| p.position).collect(),
-            active_wraps: active,
-            wraps_skipped: !path.wraps.is_empty() && !wraps.evaluates_wraps(),
-        },
-        arms,
-    )
+    (summarize(path, &pts, &surface, wraps), arms)
 }
 
 /// Lengthening speed `dL/dt = sum_c dL/dq_c q_dot_c` (m/s).
@@ -191,61 +346,4 @@ fn point_column(kin: &Kinematics, p: &PointState, c: usize) -> Vector3<f64> {
         }
     }
     v
-}
-
-/// The seam where wraps are applied: the straight length, with each active wrap's chord
-/// replaced by its tangent segments and arc. Returns the length and the number of active
-/// wraps. OpenSim applies the wraps in order, each to the segment (within its `range`) it
-/// acts on; until the wrap module is wired in, a wrap is tried on every segment in its range
-/// and the first active contact is used.
-fn apply_wraps(
-    kin: &Kinematics,
-    path: &GeometryPath,
-    pts: &[PointState],
-    wraps: &dyn WrapSolver,
-) -> (f64, usize) {
-    let mut seg: Vec<f64> = pts
-        .windows(2)
-        .map(|w| (w[1].position - w[0].position).norm())
-        .collect();
-    let mut active = 0;
-    if wraps.evaluates_wraps() {
-        let model = kin.model();
-        for wrap in &path.wraps {
-            let obj = &model.wrap_objects[wrap.wrap_object];
-            if !obj.active {
-                continue;
-            }
-            let x = kin.frame_pose(obj.frame) * obj.in_frame;
-            let inv = x.inverse();
-            let (first, last) = segment_range(wrap, pts.len());
-            for s in first..last {
-                let a = (inv * nalgebra::Point3::from(pts[s].position)).coords;
-                let b = (inv * nalgebra::Point3::from(pts[s + 1].position)).coords;
-                if let Some(c) = wraps.wrap(obj, wrap, &a, &b) {
-                    seg[s] = (c.tangent_in - a).norm() + c.arc_length + (b - c.tangent_out).norm();
-                    active += 1;
-                    break;
-                }
-            }
-        }
-    }
-    (seg.iter().sum(), active)
-}
-
-/// Segments `first..last` (0-based segment indices) a wrap may act on: OpenSim's `range` is
-/// 1-based points, `-1` meaning the path's end.
-fn segment_range(wrap: &PathWrap, n_points: usize) -> (usize, usize) {
-    let n_seg = n_points.saturating_sub(1);
-    let first = if wrap.range[0] >= 1 {
-        (wrap.range[0] as usize - 1).min(n_seg)
-    } else {
-        0
-    };
-    let last = if wrap.range[1] >= 1 {
-        (wrap.range[1] as usize - 1).min(n_seg)
-    } else {
-        n_seg
-    };
-    (first, last.max(first))
 }

@@ -8,7 +8,7 @@ use std::collections::HashMap;
 use std::path::PathBuf;
 
 use arthro_musculo::path::length_and_moment_arms;
-use arthro_musculo::{Function, Kinematics, SimmSpline, Straight, read_model};
+use arthro_musculo::{Function, Kinematics, OpenSimWrapping, SimmSpline, Straight, read_model};
 use nalgebra::Vector3;
 
 fn reference(name: &str) -> PathBuf {
@@ -225,14 +225,15 @@ fn lenhart_body_poses_match_opensim() {
 }
 
 #[test]
-fn lenhart_straight_paths_match_opensim() {
+fn lenhart_paths_match_opensim() {
     let Some(l) = lenhart_poses() else { return };
     let (header, rows) = csv("lenhart2015_paths.csv");
     let coords: Vec<usize> = header[4..]
         .iter()
         .map(|n| l.model.coordinate_index(n).unwrap())
         .collect();
-    let (mut worst_len, mut worst_arm, mut compared, mut wrapped) = (0.0f64, 0.0f64, 0, 0);
+    let (mut worst_len, mut worst_wrapped, mut worst_arm) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut wrapped, mut flag_mismatch, mut failures) = (0, 0, Vec::new());
     let mut kin_cache: HashMap<usize, Kinematics> = HashMap::new();
     for r in &rows {
         let k = num(&r[0]) as usize;
@@ -240,38 +241,43 @@ fn lenhart_straight_paths_match_opensim() {
             .entry(k)
             .or_insert_with(|| Kinematics::new(&l.model, &l.poses[k]).unwrap());
         let path = &l.model.paths[l.model.path_index(&r[1]).unwrap()];
-        if r[3] == "1" {
-            // OpenSim wrapped this path here: compared once the wrap module is wired in.
-            wrapped += 1;
-            continue;
+        let (eval, arms) = length_and_moment_arms(kin, path, &coords, &OpenSimWrapping);
+        let opensim_wrapped = r[3] == "1";
+        if opensim_wrapped != (eval.active_wraps > 0) {
+            flag_mismatch += 1;
         }
-        let (eval, arms) = length_and_moment_arms(kin, path, &coords, &Straight);
         let dl = (eval.length - num(&r[2])).abs();
-        assert!(
-            dl < 1e-6,
-            "pose {k} {}: length {} vs {}",
-            r[1],
-            eval.length,
-            r[2]
-        );
-        worst_len = worst_len.max(dl);
+        let tol = if opensim_wrapped {
+            wrapped += 1;
+            worst_wrapped = worst_wrapped.max(dl);
+            1e-4
+        } else {
+            worst_len = worst_len.max(dl);
+            1e-6
+        };
+        let mut bad = dl >= tol;
         for (i, a) in arms.iter().enumerate() {
             let d = (a - num(&r[4 + i])).abs();
-            assert!(
-                d < 1e-3,
-                "pose {k} {} about {}: {a} vs {}",
-                r[1],
-                header[4 + i],
-                r[4 + i]
-            );
             worst_arm = worst_arm.max(d);
+            bad |= d >= 1e-3;
         }
-        compared += 1;
+        if bad {
+            failures.push(format!(
+                "pose {k} {} (OpenSim wrapped: {opensim_wrapped}): length {} vs {}",
+                r[1], eval.length, r[2]
+            ));
+        }
     }
     println!(
-        "{compared} unwrapped path states compared (worst length {worst_len:.2e} m, worst moment arm {worst_arm:.2e} m); {wrapped} wrapped ones await the wrap module"
+        "{} path states: worst length {worst_len:.2e} m unwrapped, {worst_wrapped:.2e} m over {wrapped} wrapped; worst moment arm {worst_arm:.2e} m; {flag_mismatch} wrap/no-wrap disagreements; {} outside tolerance",
+        rows.len(),
+        failures.len()
     );
-    assert!(compared > 1000);
+    assert!(
+        failures.is_empty(),
+        "{}",
+        failures[..failures.len().min(20)].join("\n")
+    );
 }
 
 #[test]

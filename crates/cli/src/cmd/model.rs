@@ -8,7 +8,7 @@ use arthro_data::write_storage;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::{CoordinateTrajectory, path_tables, sto_header};
-use arthro_musculo::{Model, Straight, read_model};
+use arthro_musculo::{Model, OpenSimWrapping, read_model};
 
 /// Arguments of `arthro model`.
 #[derive(clap::Args, Debug)]
@@ -279,7 +279,7 @@ fn paths(args: PathsArgs) -> anyhow::Result<()> {
             args.coordinates.display()
         );
     }
-    let tables = path_tables(&model, &traj, &args.moment_arm, &Straight)?;
+    let tables = path_tables(&model, &traj, &args.moment_arm, &OpenSimWrapping)?;
     if tables.frames_with_skipped_wraps > 0 {
         eprintln!(
             "arthro model paths: warning: wrap objects are not evaluated yet: paths with wraps are straight-line lengths ({} frames)",
