@@ -60,6 +60,7 @@ fn bench_paths(c: &mut Criterion) {
         lowpass_hz: Some(6.0),
         start: Some(1.26),
         end: Some(2.32),
+        include_forces: false,
     };
     let mut g = c.benchmark_group("inverse dynamics");
     g.sample_size(20);

@@ -15,6 +15,8 @@ Writes small CSV files into `crates/musculo/reference/`:
   3 coupled).
 - `lenhart2015_id.csv`: OpenSim's InverseDynamicsTool on the walking trial (forces_to_exclude =
   All, 6 Hz low-pass, 1.26-2.32 s as the OpenSim-JAM settings), one row per frame.
+- `lenhart2015_id_passive.csv`: the same with forces_to_exclude = Muscles (ligaments, springs and
+  the reserve-free model's other passive forces applied).
 - `functions.csv`: SimmSpline, LinearFunction and PolynomialFunction values and derivatives.
 - `tiny_motion.mot`, `tiny_id.csv`: the tiny model's inverse dynamics over a sinusoidal motion.
 - `tiny.osim` and `tiny_paths.csv`: a small model built here with the elements lenhart2015 lacks
@@ -139,7 +141,7 @@ def lenhart(tmp):
     return model
 
 
-def inverse_dynamics(tmp):
+def inverse_dynamics(tmp, exclude="All", out_name="lenhart2015_id.csv"):
     model_path = core_model(tmp)
     ext = open(os.path.join(DATA, "motion_data", "overground_17_ext_loads.xml")).read()
     ext = ext.replace("<datafile>overground_17_grf.mot</datafile>",
@@ -155,7 +157,7 @@ def inverse_dynamics(tmp):
     tool.setStartTime(1.26)
     tool.setEndTime(2.32)
     excl = osim.ArrayStr()
-    excl.append("All")
+    excl.append(exclude)
     tool.setExcludedForces(excl)
     tool.setResultsDir(tmp)
     tool.setOutputGenForceFileName("id.sto")
@@ -163,7 +165,7 @@ def inverse_dynamics(tmp):
     table = osim.TimeSeriesTable(os.path.join(tmp, "id.sto"))
     labels = list(table.getColumnLabels())
     times = list(table.getIndependentColumn())
-    with open(os.path.join(OUT, "lenhart2015_id.csv"), "w", newline="") as f:
+    with open(os.path.join(OUT, out_name), "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(["time"] + labels)
         for i, t in enumerate(times):
@@ -338,6 +340,7 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         lenhart(tmp)
         inverse_dynamics(tmp)
+        inverse_dynamics(tmp, "Muscles", "lenhart2015_id_passive.csv")
 
 
 if __name__ == "__main__":

@@ -229,6 +229,10 @@ pub struct IdSettings {
     pub start: Option<f64>,
     /// Last time reported, s.
     pub end: Option<f64>,
+    /// Apply the model's passive forces (ligaments with their damping,
+    /// `SpringGeneralizedForce`, coordinate actuators at zero control) as OpenSim's tool does
+    /// when only the muscles are excluded; `false` is `forces_to_exclude = All`.
+    pub include_forces: bool,
 }
 
 /// Inverse dynamics over a coordinates table (read raw: `in_degrees` says whether rotational
@@ -325,8 +329,57 @@ pub fn inverse_dynamics(
         }
         let kin = Kinematics::new(model, &q)?;
         let applied = loads.map(|l| l.at(traj.time[i], &kin)).unwrap_or_default();
-        out.forces
-            .push(generalized_forces(&kin, &qd, &qdd, &applied));
+        let mut tau = generalized_forces(&kin, &qd, &qdd, &applied);
+        if settings.include_forces {
+            for (t, p) in tau.iter_mut().zip(passive_generalized_forces(&kin, &qd)?) {
+                *t -= p;
+            }
+        }
+        out.forces.push(tau);
     }
     Ok(out)
+}
+
+/// Generalized forces (N m or N per coordinate) of the model's passive forces at one state:
+/// each `Blankevoort1991Ligament` (arthro-scenarios' law, OpenSim's damping) as its tension
+/// times its moment arms (paths wrapped as OpenSim), each `SpringGeneralizedForce` as
+/// `-k (q - q0) - c q'`; coordinate actuators at zero control add nothing.
+///
+/// # Errors
+/// [`MusculoError::InvalidInput`] for a ligament whose stiffness, slack length or damping the
+/// law refuses.
+pub fn passive_generalized_forces(kin: &Kinematics, q_dot: &[f64]) -> Result<Vec<f64>> {
+    let model = kin.model();
+    let q = kin.coordinates();
+    let mut tau = vec![0.0; model.coordinates.len()];
+    let all: Vec<usize> = (0..tau.len()).collect();
+    for lig in model.ligaments.iter().filter(|l| l.applies_force) {
+        let law =
+            arthro_scenarios::BlankevoortLaw::new(lig.linear_stiffness, lig.transition_strain)
+                .and_then(|l| l.with_damping(lig.damping_coefficient))
+                .map_err(|e| MusculoError::InvalidInput(format!("ligament `{}`: {e}", lig.name)))?;
+        if !(lig.slack_length > 0.0) {
+            return Err(MusculoError::InvalidInput(format!(
+                "ligament `{}`: slack length {} must be positive",
+                lig.name, lig.slack_length
+            )));
+        }
+        let (eval, arms) = crate::path::length_and_moment_arms(
+            kin,
+            &model.paths[lig.path],
+            &all,
+            &crate::path::OpenSimWrapping,
+        );
+        let speed: f64 = -arms.iter().zip(q_dot).map(|(a, v)| a * v).sum::<f64>();
+        let strain = (eval.length - lig.slack_length) / lig.slack_length;
+        let force = law.total_force(strain, speed / lig.slack_length);
+        for (t, a) in tau.iter_mut().zip(&arms) {
+            *t += force * a;
+        }
+    }
+    for s in &model.springs {
+        let c = s.coordinate;
+        tau[c] += -s.stiffness * (q[c] - s.rest_length) - s.viscosity * q_dot[c];
+    }
+    Ok(tau)
 }

@@ -280,12 +280,12 @@ fn lenhart_paths_match_opensim() {
     );
 }
 
-#[test]
-fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
+/// Worst |arthro - OpenSim| / range over every column of an OpenSim ID reference.
+fn lenhart_id_against(reference_file: &str, include_forces: bool) -> Option<(f64, String)> {
     use arthro_musculo::external_loads::ExternalLoads;
     use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
     use arthro_musculo::motion::CoordinateTrajectory;
-    let Some(path) = lenhart() else { return };
+    let path = lenhart()?;
     let model = read_model(&path).unwrap();
     let dir = path.parent().unwrap().join("motion_data");
     let traj = CoordinateTrajectory::read(&model, dir.join("overground_17_ik.mot")).unwrap();
@@ -295,9 +295,10 @@ fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
         lowpass_hz: Some(6.0),
         start: Some(1.26),
         end: Some(2.32),
+        include_forces,
     };
     let id = inverse_dynamics(&model, &traj, Some(&loads), &settings).unwrap();
-    let (header, rows) = csv("lenhart2015_id.csv");
+    let (header, rows) = csv(reference_file);
     assert_eq!(rows.len(), id.time.len());
     let mut worst: (f64, String) = (0.0, String::new());
     for (k, name) in header.iter().enumerate().skip(1) {
@@ -321,8 +322,30 @@ fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
             }
         }
     }
+    Some(worst)
+}
+
+#[test]
+fn lenhart_inverse_dynamics_matches_opensim_within_one_percent_of_range() {
+    let Some(worst) = lenhart_id_against("lenhart2015_id.csv", false) else {
+        return;
+    };
     println!(
         "worst ID difference {:.3} % of range ({})",
+        100.0 * worst.0,
+        worst.1
+    );
+    assert!(worst.0 < 0.01, "{}", worst.1);
+}
+
+#[test]
+fn lenhart_inverse_dynamics_with_passive_forces_matches_opensim_within_one_percent_of_range() {
+    // forces_to_exclude = Muscles: ligaments (wrapped paths, damping) and springs applied.
+    let Some(worst) = lenhart_id_against("lenhart2015_id_passive.csv", true) else {
+        return;
+    };
+    println!(
+        "worst ID difference with passive forces {:.3} % of range ({})",
         100.0 * worst.0,
         worst.1
     );
@@ -341,6 +364,7 @@ fn tiny_inverse_dynamics_matches_opensim() {
         lowpass_hz: None,
         start: Some(0.1),
         end: Some(0.9),
+        include_forces: false,
     };
     let id = inverse_dynamics(&model, &traj, None, &settings).unwrap();
     let (header, rows) = csv("tiny_id.csv");

@@ -51,6 +51,10 @@ pub struct IdArgs {
     /// Last time reported, s.
     #[arg(long, value_name = "T")]
     pub end: Option<f64>,
+    /// Apply the model's passive forces (ligaments, SpringGeneralizedForce, coordinate
+    /// actuators at zero control) as OpenSim does when only muscles are excluded.
+    #[arg(long = "include-forces")]
+    pub include_forces: bool,
     /// Output `.sto`: `time`, then `<coord>_moment` (N m) or `<coord>_force` (N).
     #[arg(short = 'o', long = "output", value_name = "id.sto")]
     pub output: PathBuf,
@@ -320,6 +324,7 @@ fn id(args: IdArgs) -> anyhow::Result<()> {
         lowpass_hz: args.lowpass,
         start: args.start,
         end: args.end,
+        include_forces: args.include_forces,
     };
     let result = inverse_dynamics(&model, &traj, loads.as_ref(), &settings)?;
     let mut trial = arthro_data::Trial::new(result.time.clone())?;

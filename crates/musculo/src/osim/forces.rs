@@ -45,6 +45,11 @@ impl<'c, 'a, 'i> Builder<'c, 'a, 'i> {
                     }
                 }
                 "WrapTorus" => {
+                    self.ctx.note(
+                        "WrapTorus".into(),
+                        w,
+                        "read, but paths never wrap over it (OpenSim's torus algorithm is not implemented)",
+                    );
                     self.ctx.check_children(
                         w,
                         tag,
