@@ -358,7 +358,7 @@ pub fn passive_generalized_forces(kin: &Kinematics, q_dot: &[f64]) -> Result<Vec
             arthro_scenarios::BlankevoortLaw::new(lig.linear_stiffness, lig.transition_strain)
                 .and_then(|l| l.with_damping(lig.damping_coefficient))
                 .map_err(|e| MusculoError::InvalidInput(format!("ligament `{}`: {e}", lig.name)))?;
-        if !(lig.slack_length > 0.0) {
+        if lig.slack_length <= 0.0 || lig.slack_length.is_nan() {
             return Err(MusculoError::InvalidInput(format!(
                 "ligament `{}`: slack length {} must be positive",
                 lig.name, lig.slack_length
