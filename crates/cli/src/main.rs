@@ -36,6 +36,8 @@ enum Command {
     /// Simulate a trial under a control scenario (lc, dc, ldcs or a scenario file).
     #[command(allow_negative_numbers = true)]
     Simulate(cmd::simulate::Args),
+    /// OpenSim musculoskeletal models: info, path lengths and moment arms (m, rad, N).
+    Model(cmd::model::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -47,6 +49,7 @@ fn main() -> std::process::ExitCode {
         Command::Contact(args) => cmd::contact::run(args),
         Command::Ligament(args) => cmd::ligament::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
+        Command::Model(args) => cmd::model::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -5,5 +5,6 @@ pub mod filter;
 pub mod input;
 pub mod ligament;
 pub mod mesh;
+pub mod model;
 pub mod psd;
 pub mod simulate;

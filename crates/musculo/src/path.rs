@@ -1,0 +1,349 @@
+//! Geometry paths: length, lengthening speed and moment arms, exact (the moment arm is
+//! `-dL/dq` from the points' Jacobians, not a finite difference).
+//!
+//! A path is the polyline through its active points (a `ConditionalPathPoint` counts while its
+//! coordinate is inside its range; a `MovingPathPoint` moves with its coordinates). Wrapping
+//! enters through one seam, [`WrapSolver`]: for each `PathWrap` the solver is given the wrap
+//! object and a segment's end points in the object's frame and returns the tangent points and
+//! the length on the surface when the wrap is active. [`OpenSimWrapping`] applies the geometry
+//! of [`crate::wrap`] (OpenSim 4.6's cylinder, ellipsoid and sphere); [`Straight`] wraps nothing.
+//!
+//! The wraps are applied as OpenSim's `GeometryPath::applyWrapObjects` does: in order, each to
+//! the segment of the current path (with the tangent points of earlier wraps) within its
+//! `range` whose straight line crosses the object, else to the wrapped segment that lengthens
+//! the path least; its two tangent points are then inserted, fixed to the wrap object's body.
+//! The moment arm is `-dL/dq` with the tangent points held fixed on the wrap body (the envelope
+//! gradient of the wrap module), which is what OpenSim's moment-arm solver computes.
+
+use nalgebra::Vector3;
+
+use crate::kinematics::Kinematics;
+use crate::model::{GeometryPath, PathPointKind, PathWrap, Quadrant, WrapObject, WrapShape};
+use crate::wrap as w;
+
+/// What a wrap does to one straight segment, in the wrap object's frame (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WrapContact {
+    /// Where the path meets the object, coming from the segment's first point.
+    pub tangent_in: Vector3<f64>,
+    /// Where it leaves the object towards the segment's second point.
+    pub tangent_out: Vector3<f64>,
+    /// Length along the object's surface between the two, m.
+    pub arc_length: f64,
+    /// The straight segment itself crosses the object (OpenSim's mandatory wrap): this segment
+    /// is chosen over any other in the wrap's range.
+    pub mandatory: bool,
+}
+
+/// The seam through which wrapping geometry is applied to paths.
+pub trait WrapSolver {
+    /// The contact of the segment `from -> to` (both in `object`'s frame, m) with the object,
+    /// or `None` when the wrap is not active (the straight segment clears the object, or the
+    /// quadrant excludes it).
+    fn wrap(
+        &self,
+        object: &WrapObject,
+        wrap: &PathWrap,
+        wraps_on_path: usize,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+    ) -> Option<WrapContact>;
+
+    /// Whether this solver evaluates wraps at all ([`Straight`] does not).
+    fn evaluates_wraps(&self) -> bool {
+        true
+    }
+}
+
+/// The solver that wraps nothing: every path is the straight polyline through its points.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Straight;
+
+impl WrapSolver for Straight {
+    fn wrap(
+        &self,
+        _: &WrapObject,
+        _: &PathWrap,
+        _: usize,
+        _: &Vector3<f64>,
+        _: &Vector3<f64>,
+    ) -> Option<WrapContact> {
+        None
+    }
+
+    fn evaluates_wraps(&self) -> bool {
+        false
+    }
+}
+
+/// OpenSim 4.6's wrapping ([`crate::wrap`]): cylinders, ellipsoids and spheres. A `WrapTorus`
+/// (not implemented by the wrap module) never wraps; the reader lists no torus in lenhart2015.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct OpenSimWrapping;
+
+impl WrapSolver for OpenSimWrapping {
+    fn wrap(
+        &self,
+        object: &WrapObject,
+        wrap: &PathWrap,
+        wraps_on_path: usize,
+        from: &Vector3<f64>,
+        to: &Vector3<f64>,
+    ) -> Option<WrapContact> {
+        let surface = match object.shape {
+            WrapShape::Cylinder { radius, length } => {
+                w::WrapSurface::Cylinder(w::WrapCylinder::new(radius, length).ok()?)
+            }
+            WrapShape::Ellipsoid { dimensions } => {
+                w::WrapSurface::Ellipsoid(w::WrapEllipsoid::new(dimensions).ok()?)
+            }
+            WrapShape::Sphere { radius } => {
+                w::WrapSurface::Sphere(w::WrapSphere::new(radius).ok()?)
+            }
+            WrapShape::Torus { .. } => return None,
+        };
+        let quadrant = match object.quadrant {
+            Quadrant::All => w::Quadrant::All,
+            Quadrant::PosX => w::Quadrant::PosX,
+            Quadrant::NegX => w::Quadrant::NegX,
+            Quadrant::PosY => w::Quadrant::PosY,
+            Quadrant::NegY => w::Quadrant::NegY,
+            Quadrant::PosZ => w::Quadrant::PosZ,
+            Quadrant::NegZ => w::Quadrant::NegZ,
+        };
+        let method = w::WrapMethod::parse(&wrap.method).unwrap_or_default();
+        match surface.wrap_line(from, to, quadrant, method, wraps_on_path) {
+            w::WrapResult::Wrapped(p) => Some(WrapContact {
+                tangent_in: p.tangent1,
+                tangent_out: p.tangent2,
+                arc_length: p.surface_length,
+                mandatory: p.mandatory,
+            }),
+            _ => None,
+        }
+    }
+}
+
+/// A point of the current path at one pose: where it is and how it moves with each coordinate.
+#[derive(Debug, Clone)]
+struct PointState {
+    body: usize,
+    position: Vector3<f64>,
+    /// `d position / d q_c` contributed by a moving point's own functions.
+    own: Vec<(usize, Vector3<f64>)>,
+    /// Index of the defined path point (`None` for a tangent point).
+    defined: Option<usize>,
+    /// For a tangent point: the `PathWrap` it belongs to.
+    wrap: Option<usize>,
+}
+
+/// A path evaluated at one pose.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PathEval {
+    /// Length, m.
+    pub length: f64,
+    /// The current path in ground (m): active points with the tangent points of active wraps.
+    pub points: Vec<Vector3<f64>>,
+    /// How many wraps were active.
+    pub active_wraps: usize,
+    /// Whether the path has wraps that were not evaluated (the solver was [`Straight`]).
+    pub wraps_skipped: bool,
+}
+
+fn active_points(kin: &Kinematics, path: &GeometryPath) -> Vec<PointState> {
+    let model = kin.model();
+    let q = kin.coordinates();
+    let mut out = Vec::with_capacity(path.points.len() + 2 * path.wraps.len());
+    for (k, p) in path.points.iter().enumerate() {
+        let frame = &model.frames[p.frame];
+        let pose = kin.frame_pose(p.frame);
+        let mut location = p.location;
+        let mut own = Vec::new();
+        match &p.kind {
+            PathPointKind::Fixed => {}
+            PathPointKind::Conditional { coordinate, range } => {
+                let v = q[*coordinate];
+                if v < range[0] || v > range[1] {
+                    continue;
+                }
+            }
+            PathPointKind::Moving { components } => {
+                for (i, comp) in components.iter().enumerate() {
+                    if let Some((f, c)) = comp {
+                        let (v, d, _) = f.eval(q[*c]);
+                        location[i] = v;
+                        let mut dir = Vector3::zeros();
+                        dir[i] = d;
+                        own.push((*c, pose.rotation * dir));
+                    }
+                }
+            }
+        }
+        out.push(PointState {
+            body: frame.body,
+            position: (pose * nalgebra::Point3::from(location)).coords,
+            own,
+            defined: Some(k),
+            wrap: None,
+        });
+    }
+    out
+}
+
+/// The current path: active points with the tangent points of the active wraps inserted, and
+/// the surface length of each wrap (indexed like `path.wraps`).
+fn current_path(
+    kin: &Kinematics,
+    path: &GeometryPath,
+    wraps: &dyn WrapSolver,
+) -> (Vec<PointState>, Vec<f64>) {
+    let mut pts = active_points(kin, path);
+    let mut surface = vec![0.0; path.wraps.len()];
+    if !wraps.evaluates_wraps() {
+        return (pts, surface);
+    }
+    let model = kin.model();
+    let n_defined = path.points.len();
+    for (k, wrap) in path.wraps.iter().enumerate() {
+        let obj = &model.wrap_objects[wrap.wrap_object];
+        if !obj.active {
+            continue;
+        }
+        let Some((first, last)) = (w::WrapRange {
+            start: wrap.range[0],
+            end: wrap.range[1],
+        })
+        .point_indices(n_defined) else {
+            continue;
+        };
+        let x = kin.frame_pose(obj.frame) * obj.in_frame;
+        let inv = x.inverse();
+        // Segments of the current path between the defined points `first..=last`.
+        let pos_first = pts
+            .iter()
+            .position(|p| p.defined.is_some_and(|d| d >= first));
+        let pos_last = pts
+            .iter()
+            .rposition(|p| p.defined.is_some_and(|d| d <= last));
+        let (Some(a), Some(b)) = (pos_first, pos_last) else {
+            continue;
+        };
+        let mut best: Option<(usize, WrapContact, f64)> = None;
+        for s in a..b {
+            if pts[s].wrap.is_some() && pts[s].wrap == pts[s + 1].wrap {
+                continue; // on the surface of an earlier wrap
+            }
+            let p1 = (inv * nalgebra::Point3::from(pts[s].position)).coords;
+            let p2 = (inv * nalgebra::Point3::from(pts[s + 1].position)).coords;
+            if let Some(c) = wraps.wrap(obj, wrap, path.wraps.len(), &p1, &p2) {
+                let change =
+                    (c.tangent_in - p1).norm() + c.arc_length + (p2 - c.tangent_out).norm()
+                        - (p2 - p1).norm();
+                if c.mandatory {
+                    best = Some((s, c, change));
+                    break;
+                }
+                if best.as_ref().is_none_or(|(_, _, b)| change < *b) {
+                    best = Some((s, c, change));
+                }
+            }
+        }
+        if let Some((s, c, _)) = best {
+            let body = model.frames[obj.frame].body;
+            let to_ground = |t: Vector3<f64>| (x * nalgebra::Point3::from(t)).coords;
+            let t = |p: Vector3<f64>| PointState {
+                body,
+                position: to_ground(p),
+                own: Vec::new(),
+                defined: None,
+                wrap: Some(k),
+            };
+            pts.insert(s + 1, t(c.tangent_out));
+            pts.insert(s + 1, t(c.tangent_in));
+            surface[k] = c.arc_length;
+        }
+    }
+    (pts, surface)
+}
+
+fn summarize(
+    path: &GeometryPath,
+    pts: &[PointState],
+    surface: &[f64],
+    wraps: &dyn WrapSolver,
+) -> PathEval {
+    let mut length = 0.0;
+    let mut active = 0;
+    for seg in pts.windows(2) {
+        match (seg[0].wrap, seg[1].wrap) {
+            (Some(a), Some(b)) if a == b => {
+                length += surface[a];
+                active += 1;
+            }
+            _ => length += (seg[1].position - seg[0].position).norm(),
+        }
+    }
+    PathEval {
+        length,
+        points: pts.iter().map(|p| p.position).collect(),
+        active_wraps: active,
+        wraps_skipped: !path.wraps.is_empty() && !wraps.evaluates_wraps(),
+    }
+}
+
+/// Length of `path` at the pose of `kin`, wraps applied by `wraps`.
+pub fn evaluate(kin: &Kinematics, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathEval {
+    let (pts, surface) = current_path(kin, path, wraps);
+    summarize(path, &pts, &surface, wraps)
+}
+
+/// Length and moment arms `-dL/dq_c` (m, or dimensionless for translational coordinates) of
+/// `path` about each coordinate in `coordinates`: the straight parts' unit vectors against the
+/// motion of their end points, tangent points moving with the wrap object's body.
+pub fn length_and_moment_arms(
+    kin: &Kinematics,
+    path: &GeometryPath,
+    coordinates: &[usize],
+    wraps: &dyn WrapSolver,
+) -> (PathEval, Vec<f64>) {
+    let (pts, surface) = current_path(kin, path, wraps);
+    let mut arms = vec![0.0; coordinates.len()];
+    for w in pts.windows(2) {
+        if w[0].wrap.is_some() && w[0].wrap == w[1].wrap {
+            continue;
+        }
+        let d = w[1].position - w[0].position;
+        let n = d.norm();
+        if n == 0.0 {
+            continue;
+        }
+        let u = d / n;
+        for (k, &c) in coordinates.iter().enumerate() {
+            let dv = point_column(kin, &w[1], c) - point_column(kin, &w[0], c);
+            arms[k] -= u.dot(&dv);
+        }
+    }
+    (summarize(path, &pts, &surface, wraps), arms)
+}
+
+/// Lengthening speed `dL/dt = sum_c dL/dq_c q_dot_c` (m/s).
+pub fn lengthening_speed(
+    kin: &Kinematics,
+    path: &GeometryPath,
+    q_dot: &[f64],
+    wraps: &dyn WrapSolver,
+) -> f64 {
+    let all: Vec<usize> = (0..q_dot.len()).collect();
+    let (_, arms) = length_and_moment_arms(kin, path, &all, wraps);
+    -arms.iter().zip(q_dot).map(|(a, v)| a * v).sum::<f64>()
+}
+
+fn point_column(kin: &Kinematics, p: &PointState, c: usize) -> Vector3<f64> {
+    let mut v = kin.point_velocity_column(p.body, &p.position, c);
+    for (cc, d) in &p.own {
+        if *cc == c {
+            v += d;
+        }
+    }
+    v
+}
