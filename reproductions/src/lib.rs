@@ -29,6 +29,7 @@ mod error;
 pub mod fregly_sensitivity;
 pub mod implant;
 pub mod lc_dc_ldcs;
+pub mod optimisation;
 pub mod study;
 pub mod tibial_slope;
 

@@ -229,6 +229,13 @@ fn exit_listing(failures: &[impl std::fmt::Display]) -> ExitCode {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Some(notice) = reproductions::optimisation::unoptimised_notice(
+        reproductions::optimisation::OPT_LEVEL,
+        &args,
+    ) {
+        eprintln!("{notice}");
+    }
     match cli.study {
         Study::LcDcLdcs(args) => lc_dc_ldcs(args),
         Study::FreglySensitivity(args) => fregly(args),
