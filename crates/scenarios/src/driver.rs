@@ -71,7 +71,6 @@
 use arthro_contact::{CompartmentResult, ContactResult, PressureLaw};
 use arthro_data::{CanonicalChannel, Trial};
 use arthro_geometry::{Dof, JointCoordinates};
-use indicatif::ProgressBar;
 use rayon::prelude::*;
 
 use crate::control::{FrameTargets, Preset, Scenario, Wrench};
@@ -409,13 +408,65 @@ pub struct TrialJob<'a, L> {
     pub scenario: &'a dyn ScenarioBuilder,
 }
 
+/// Told of a batch's progress: [`Progress::job_done`] is called once per finished job, from
+/// the worker thread that ran it (in any order). The library itself prints nothing; a
+/// terminal progress bar lives in the application (the CLI and the reproductions wrap
+/// indicatif's bar in this trait).
+///
+/// Implemented by closures `Fn()` (called once per finished job) and by `()` (ignores
+/// progress).
+pub trait Progress: Sync {
+    /// One more job of the batch has finished.
+    fn job_done(&self);
+}
+
+impl Progress for () {
+    fn job_done(&self) {}
+}
+
+impl<F: Fn() + Sync> Progress for F {
+    fn job_done(&self) {
+        self()
+    }
+}
+
 /// Runs `jobs` in parallel on the current rayon thread pool; the results come back in input
-/// order and do not depend on the number of threads. `progress`, if given, advances by one per
-/// finished job (the library prints nothing otherwise).
-pub fn simulate_batch<L: PressureLaw>(
+/// order and do not depend on the number of threads. `progress` is told of each finished job
+/// ([`Progress`]; pass `&()` to ignore it).
+///
+/// ```
+/// use std::sync::atomic::{AtomicUsize, Ordering};
+/// use arthro_contact::FreglyLaw;
+/// use arthro_data::{CanonicalChannel, Trial};
+/// use arthro_geometry::{Implant, ImplantParams};
+/// use arthro_scenarios::{DriverOptions, JointModel, Preset, TrialJob, simulate_batch};
+///
+/// let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
+/// let model = JointModel::from_implant(&implant, FreglyLaw::default())?;
+/// let mut trial = Trial::new(vec![0.0, 0.1])?;
+/// for c in CanonicalChannel::ALL {
+///     let v = match c {
+///         CanonicalChannel::Si => vec![37.2; 2],
+///         CanonicalChannel::ForceSi => vec![-1000.0; 2],
+///         _ => vec![0.0; 2],
+///     };
+///     trial = trial.with_canonical(c, v)?;
+/// }
+/// let jobs: Vec<TrialJob<'_, FreglyLaw>> = (0..2)
+///     .map(|i| TrialJob { name: format!("job {i}"), model: &model, trial: &trial, scenario: &Preset::Lc })
+///     .collect();
+/// let done = AtomicUsize::new(0);
+/// let results = simulate_batch(&jobs, &DriverOptions::default(), &|| {
+///     done.fetch_add(1, Ordering::Relaxed);
+/// });
+/// assert_eq!(done.load(Ordering::Relaxed), 2);
+/// assert!(results.iter().all(|r| r.as_ref().is_ok_and(|s| s.all_converged())));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+pub fn simulate_batch<L: PressureLaw, P: Progress + ?Sized>(
     jobs: &[TrialJob<'_, L>],
     options: &DriverOptions,
-    progress: Option<&ProgressBar>,
+    progress: &P,
 ) -> Vec<Result<SimulatedTrial, ScenarioError>> {
     jobs.par_iter()
         .map(|job| {
@@ -426,9 +477,7 @@ pub fn simulate_batch<L: PressureLaw>(
                 job.scenario,
                 options,
             );
-            if let Some(bar) = progress {
-                bar.inc(1);
-            }
+            progress.job_done();
             result
         })
         .collect()

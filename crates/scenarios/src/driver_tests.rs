@@ -331,7 +331,7 @@ fn batches_give_the_same_bits_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| simulate_batch(&jobs, &opts, None))
+            .install(|| simulate_batch(&jobs, &opts, &()))
     };
     let one: Vec<SimulatedTrial> = on(1).into_iter().map(Result::unwrap).collect();
     let two: Vec<SimulatedTrial> = on(2).into_iter().map(Result::unwrap).collect();

@@ -52,7 +52,7 @@ pub mod spring;
 pub use contact_model::ContactJointModel;
 pub use control::{Control, FrameTargets, Preset, Scenario, Wrench};
 pub use driver::{
-    DriverOptions, FrameOutcome, FrameReport, ScenarioBuilder, SimulatedTrial, TrialJob,
+    DriverOptions, FrameOutcome, FrameReport, Progress, ScenarioBuilder, SimulatedTrial, TrialJob,
     frame_targets, simulate_batch, simulate_trial, solve_frame_with_restarts,
 };
 pub use error::ScenarioError;

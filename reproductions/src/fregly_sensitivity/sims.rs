@@ -318,7 +318,7 @@ pub(crate) fn run_batch(
         solver: solver_options(),
         start,
     };
-    let results = simulate_batch(&jobs, &options, Some(&bar));
+    let results = simulate_batch(&jobs, &options, &|| bar.inc(1));
     bar.finish_and_clear();
     plans
         .iter()

@@ -159,7 +159,7 @@ pub(crate) fn simulate(
     };
     let bar = crate::study::progress_bar(jobs.len(), "tibial slope", progress);
     let t0 = Instant::now();
-    let results = simulate_batch(&jobs, &options, Some(&bar));
+    let results = simulate_batch(&jobs, &options, &|| bar.inc(1));
     bar.finish_and_clear();
     let wall_seconds = t0.elapsed().as_secs_f64();
 
