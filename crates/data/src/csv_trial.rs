@@ -72,6 +72,42 @@ impl Trial {
         Ok(trial)
     }
 
+    /// The trial as a table: `time_s` first, then the channels by name; the metadata that is
+    /// set becomes `key = value` comments (see the module documentation).
+    pub fn to_table(&self) -> NumericTable {
+        let mut names = Vec::with_capacity(self.channels().len() + 1);
+        let mut columns = Vec::with_capacity(self.channels().len() + 1);
+        names.push(TIME_COLUMN.to_string());
+        columns.push(self.time_s().to_vec());
+        for c in self.channels() {
+            names.push(c.name().to_string());
+            columns.push(c.values().to_vec());
+        }
+        // The trial's invariants (unique names, `time_s` reserved, equal lengths) are the
+        // table's.
+        NumericTable::from_valid_parts(names, columns, metadata_to_comments(&self.metadata))
+    }
+
+    /// A trial from a table whose column `time_column` is the time base in seconds; the other
+    /// columns become channels, with the unit read from the name suffix ([`crate::trial::unit_from_name`]);
+    /// `key = value` comments give the metadata (see the module documentation). `source` names the
+    /// file in error messages.
+    ///
+    /// # Errors
+    /// [`DataError::MissingColumn`] if there is no time column; [`DataError::InvalidInput`] if
+    /// the time base is empty, not finite or not strictly increasing; [`DataError::Format`]
+    /// for a malformed metadata comment.
+    pub fn from_table(
+        table: &NumericTable,
+        time_column: &str,
+        source: impl AsRef<Path>,
+    ) -> Result<Trial, DataError> {
+        let source = source.as_ref();
+        let mut trial = Self::from_table_lines(table, time_column, source, None)?;
+        trial.metadata = metadata_from_comments(table.comments(), source, &[])?;
+        Ok(trial)
+    }
+
     /// Writes the trial as canonical CSV, atomically (temporary file in the same directory,
     /// then rename). Metadata fields that are set are written as `# key = value` lines; values
     /// use shortest round-trip formatting, so reading back gives the same bits.

@@ -462,46 +462,6 @@ impl Trial {
         })
     }
 
-    /// The trial as a table: `time_s` first, then the channels by name; the metadata that is
-    /// set becomes `key = value` comments (see [`crate::csv_trial`]).
-    pub fn to_table(&self) -> NumericTable {
-        let mut names = Vec::with_capacity(self.channels.len() + 1);
-        let mut columns = Vec::with_capacity(self.channels.len() + 1);
-        names.push(TIME_COLUMN.to_string());
-        columns.push(self.time_s.clone());
-        for c in &self.channels {
-            names.push(c.name.clone());
-            columns.push(c.values.clone());
-        }
-        // The trial's invariants (unique names, `time_s` reserved, equal lengths) are the
-        // table's.
-        NumericTable::from_valid_parts(
-            names,
-            columns,
-            crate::csv_trial::metadata_to_comments(&self.metadata),
-        )
-    }
-
-    /// A trial from a table whose column `time_column` is the time base in seconds; the other
-    /// columns become channels, with the unit read from the name suffix ([`unit_from_name`]);
-    /// `key = value` comments give the metadata (see [`crate::csv_trial`]). `source` names the
-    /// file in error messages.
-    ///
-    /// # Errors
-    /// [`DataError::MissingColumn`] if there is no time column; [`DataError::InvalidInput`] if
-    /// the time base is empty, not finite or not strictly increasing; [`DataError::Format`]
-    /// for a malformed metadata comment.
-    pub fn from_table(
-        table: &NumericTable,
-        time_column: &str,
-        source: impl AsRef<Path>,
-    ) -> Result<Trial, DataError> {
-        let source = source.as_ref();
-        let mut trial = Self::from_table_lines(table, time_column, source, None)?;
-        trial.metadata = crate::csv_trial::metadata_from_comments(table.comments(), source, &[])?;
-        Ok(trial)
-    }
-
     /// As [`Trial::from_table`], with the 1-based file line of each row for messages.
     pub(crate) fn from_table_lines(
         table: &NumericTable,
