@@ -3,8 +3,8 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use arthro_data::{CanonicalChannel, Metadata, StorageFormat, StorageHeader, Trial, write_storage};
-use arthro_scenarios::Wrench;
+use arthro_data::{Metadata, StorageFormat, StorageHeader, Trial, write_storage};
+use arthro_scenarios::{FrameTargets, Wrench, trial_from_targets};
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -206,23 +206,17 @@ pub fn generate_trial(
     let stem = trial_stem(&subject, activity);
     let (fe, loads) = template_inputs(&template);
     let sol = truth.solve_lc(&fe, &loads, &stem)?;
-    let mut columns: Vec<Vec<f64>> = (0..12).map(|_| Vec::with_capacity(fe.len())).collect();
-    for (q, w) in sol.coordinates.iter().zip(&sol.loads) {
-        // Canonical order: kinematics (deg, mm), then force (N) and moment (N*m).
-        let (force_n, moment_nm) = w.to_newton_and_newton_metres();
-        let values = q
-            .to_degrees_mm()
-            .into_iter()
-            .chain(force_n)
-            .chain(moment_nm);
-        for (c, v) in columns.iter_mut().zip(values) {
-            c.push(v);
-        }
-    }
-    let mut right = Trial::new(template.times_s())?;
-    for (ch, values) in CanonicalChannel::ALL.into_iter().zip(columns) {
-        right = right.with_canonical(ch, values)?;
-    }
+    // The canonical channels of the solution (kinematics in deg and mm, loads in N and N*m).
+    let targets: Vec<FrameTargets> = sol
+        .coordinates
+        .iter()
+        .zip(&sol.loads)
+        .map(|(q, w)| FrameTargets {
+            coordinates: *q,
+            loads: *w,
+        })
+        .collect();
+    let mut right = trial_from_targets(template.times_s(), &targets)?;
     right.metadata = Metadata {
         subject: Some(subject.name.to_string()),
         activity: Some(activity.label().to_string()),

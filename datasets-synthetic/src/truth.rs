@@ -99,22 +99,15 @@ impl Misregistration {
     }
 
     /// A wrench at the implant origin in the implant frame (N, N*mm), expressed at the load
-    /// frame's origin in the load frame: `F_L = R^T F`, `M_L = R^T (M - o x F)`.
+    /// frame's origin in the load frame: `F_L = R^T F`, `M_L = R^T (M - o x F)`
+    /// ([`Wrench::in_frame`]).
     pub fn to_load_frame(&self, w: &Wrench) -> Wrench {
-        let rt = self.rotation.inverse();
-        Wrench::new(
-            rt * w.force,
-            rt * (w.moment - self.origin_mm.cross(&w.force)),
-        )
+        w.in_frame(&self.rotation, &self.origin_mm)
     }
 
     /// The inverse of [`Misregistration::to_load_frame`]: `F = R F_L`, `M = R M_L + o x F`.
     pub fn to_implant_frame(&self, w: &Wrench) -> Wrench {
-        let force = self.rotation * w.force;
-        Wrench::new(
-            force,
-            self.rotation * w.moment + self.origin_mm.cross(&force),
-        )
+        w.from_frame(&self.rotation, &self.origin_mm)
     }
 }
 
@@ -399,7 +392,7 @@ impl TruthModel {
             let res = model
                 .contact_at(&q)
                 .map_err(|e| Error::model(&format!("{what} frame {i}"), &e))?;
-            let wc = Wrench::new(res.force, res.moment);
+            let wc = res.wrench;
             out.coordinates.push(q);
             out.loads
                 .push(self.params.misregistration.to_load_frame(&wc));

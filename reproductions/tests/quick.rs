@@ -62,7 +62,7 @@ fn write_dataset(dir: &Path) {
             .unwrap();
         q = sol.coordinates;
         let c = joint.contact_at(&q).unwrap();
-        let (f, m) = Wrench::new(c.force, c.moment).to_newton_and_newton_metres();
+        let (f, m) = c.wrench.to_newton_and_newton_metres();
         truth.push([
             q.fe.to_degrees(),
             q.aa.to_degrees(),

@@ -24,7 +24,7 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Implant, Pose};
+use arthro_geometry::{Implant, Pose, Wrench};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 
@@ -158,10 +158,9 @@ pub struct ElementFailure {
 /// The result of one contact evaluation (tibial frame; mm, N, N*mm, MPa).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactResult {
-    /// Force of the femur on the tibial component (N).
-    pub force: Vector3<f64>,
-    /// Moment of that force about the tibial origin (N*mm).
-    pub moment: Vector3<f64>,
+    /// The resultant of the femur on the tibial component: force (N) and its moment about the
+    /// tibial origin (N*mm), tibial frame.
+    pub wrench: Wrench,
     /// The whole insert: force, CoP, area, peak pressure, active elements.
     pub total: CompartmentResult,
     /// The medial compartment.
@@ -240,7 +239,7 @@ impl ElementState {
 /// let mut cache = model.new_cache();
 /// let pose = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.0, 0.0, -0.1).to_pose();
 /// let r = model.evaluate(&pose, &mut cache).unwrap();
-/// assert!(r.total.axial_force() > 0.0 && r.force.z < 0.0);
+/// assert!(r.total.axial_force() > 0.0 && r.wrench.force.z < 0.0);
 /// ```
 #[derive(Debug, Clone)]
 pub struct ContactModel<L> {
@@ -485,8 +484,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let mut total = medial;
         total.merge(&lateral);
         ContactResult {
-            force: total.force,
-            moment,
+            wrench: Wrench::new(total.force, moment),
             total: total.finish(),
             medial: medial.finish(),
             lateral: lateral.finish(),

@@ -186,5 +186,5 @@ fn cylinder_on_layer_matches_exact_segment_and_paraboloid_form() {
     // The paraboloid form is the leading term in delta / R (1 %).
     assert!((parab / exact - 1.0).abs() < delta / r);
     // Zero moment about y by symmetry up to discretisation; no lateral force on a flat layer.
-    assert!(res.force.x.abs() < 1e-9 * f && res.force.y.abs() < 1e-9 * f);
+    assert!(res.wrench.force.x.abs() < 1e-9 * f && res.wrench.force.y.abs() < 1e-9 * f);
 }

@@ -15,7 +15,12 @@ fn wrench<L: PressureLaw>(model: &ContactModel<L>, q: &JointCoordinates) -> (Vec
         .unwrap();
     (
         Vector6::new(
-            r.force.x, r.force.y, r.force.z, r.moment.x, r.moment.y, r.moment.z,
+            r.wrench.force.x,
+            r.wrench.force.y,
+            r.wrench.force.z,
+            r.wrench.moment.x,
+            r.wrench.moment.y,
+            r.wrench.moment.z,
         ),
         r.energy,
     )

@@ -90,7 +90,7 @@ fn ml_sweep_roughness(implant: &Implant) -> (f64, f64) {
     let forces: Vec<_> = (0..=500)
         .map(|i| {
             q.ml = -0.15 + 1e-3 * i as f64;
-            m.evaluate(&q.to_pose(), &mut cache).unwrap().force
+            m.evaluate(&q.to_pose(), &mut cache).unwrap().wrench.force
         })
         .collect();
     let second = forces

@@ -34,8 +34,8 @@ fn no_force_out_of_contact() {
     let r = model
         .evaluate(&q.to_pose(), &mut model.new_cache())
         .unwrap();
-    assert_eq!(r.force, nalgebra::Vector3::zeros());
-    assert_eq!(r.moment, nalgebra::Vector3::zeros());
+    assert_eq!(r.wrench.force, nalgebra::Vector3::zeros());
+    assert_eq!(r.wrench.moment, nalgebra::Vector3::zeros());
     assert_eq!(
         (r.total.area, r.total.active_elements, r.energy),
         (0.0, 0, 0.0)
@@ -96,23 +96,23 @@ fn mirroring_the_geometry_mirrors_the_wrench() {
     let qm = JointCoordinates::from_degrees_mm(2.0, -1.0, -3.0, -1.5, -1.0, -0.3);
     let ra = a.evaluate(&q.to_pose(), &mut a.new_cache()).unwrap();
     let rb = b.evaluate(&qm.to_pose(), &mut b.new_cache()).unwrap();
-    let f = ra.force.norm();
-    let m = ra.moment.norm();
-    assert!(ra.force.x.abs() > 1e-3 * f && ra.moment.y.abs() > 1e-3 * m);
+    let f = ra.wrench.force.norm();
+    let m = ra.wrench.moment.norm();
+    assert!(ra.wrench.force.x.abs() > 1e-3 * f && ra.wrench.moment.y.abs() > 1e-3 * m);
     // Force is a vector (x flips), moment a pseudovector (y and z flip). The element sums run
     // in another order on the mirrored mesh (reversed windings), so allow rounding: 1e-10.
-    let fm = nalgebra::Vector3::new(-ra.force.x, ra.force.y, ra.force.z);
-    let mm = nalgebra::Vector3::new(ra.moment.x, -ra.moment.y, -ra.moment.z);
+    let fm = nalgebra::Vector3::new(-ra.wrench.force.x, ra.wrench.force.y, ra.wrench.force.z);
+    let mm = nalgebra::Vector3::new(ra.wrench.moment.x, -ra.wrench.moment.y, -ra.wrench.moment.z);
     assert!(
-        (rb.force - fm).norm() < 1e-10 * f,
+        (rb.wrench.force - fm).norm() < 1e-10 * f,
         "{:?} vs {:?}",
-        rb.force,
+        rb.wrench.force,
         fm
     );
     assert!(
-        (rb.moment - mm).norm() < 1e-10 * m,
+        (rb.wrench.moment - mm).norm() < 1e-10 * m,
         "{:?} vs {:?}",
-        rb.moment,
+        rb.wrench.moment,
         mm
     );
     assert!((rb.medial.area - ra.lateral.area).abs() < 1e-10 * ra.total.area);
@@ -175,7 +175,7 @@ fn warm_cache_gives_the_same_contact_as_a_cold_one() {
         // Same triangle routine on both paths; a ray exactly through a shared edge could pick
         // either neighbour (same depth to rounding), hence 1e-12 rather than bits.
         assert!(
-            (a.force - b.force).norm() <= 1e-12 * b.force.norm(),
+            (a.wrench.force - b.wrench.force).norm() <= 1e-12 * b.wrench.force.norm(),
             "frame {k}"
         );
         assert_eq!(
@@ -206,7 +206,7 @@ fn clearance_certificates_never_hide_an_approaching_surface() {
             "si {si}: elements seeing the surface"
         );
         assert!(
-            (a.force - b.force).norm() <= 1e-12 * b.force.norm(),
+            (a.wrench.force - b.wrench.force).norm() <= 1e-12 * b.wrench.force.norm(),
             "si {si}"
         );
         touched |= a.total.active_elements > 0;
@@ -225,7 +225,7 @@ fn compartments_split_at_the_sagittal_plane_or_by_tags() {
     assert!(r.lateral.axial_force() > r.medial.axial_force());
     assert!(r.medial.cop.unwrap().x < 0.0 && r.lateral.cop.unwrap().x >= 0.0);
     let sum = r.medial.force + r.lateral.force;
-    assert!((sum - r.force).norm() < 1e-12 * r.force.norm());
+    assert!((sum - r.wrench.force).norm() < 1e-12 * r.wrench.force.norm());
     assert!((r.medial.area + r.lateral.area - r.total.area).abs() < 1e-12 * r.total.area);
     // CoP of the whole: the pressure-weighted mean of the compartments' CoPs.
     let (wm, wl) = (r.medial.axial_force(), r.lateral.axial_force());
@@ -269,7 +269,9 @@ fn overclosed_log_law_elements_are_reported_not_nan() {
             .iter()
             .all(|f| matches!(f.error, ContactError::Overclosed { .. }))
     );
-    assert!(r.force.iter().all(|c| c.is_finite()) && r.pressure.iter().all(|p| p.is_finite()));
+    assert!(
+        r.wrench.force.iter().all(|c| c.is_finite()) && r.pressure.iter().all(|p| p.is_finite())
+    );
     assert!(r.total.active_elements > 0);
 }
 

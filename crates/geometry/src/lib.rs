@@ -59,6 +59,7 @@ pub mod stats;
 pub mod stl;
 pub mod topology;
 pub mod weld;
+pub mod wrench;
 
 pub use error::GeometryError;
 pub use implant::{Compartment, Implant, ImplantParams, Preset};
@@ -68,3 +69,4 @@ pub use mirror::{mirror_axial, mirror_point, mirror_pose, mirror_vector};
 pub use primitives::{CapSize, CylinderPatch, Facing, PlanePatch, SphereCap};
 pub use stats::MeshStats;
 pub use stl::{DefectPolicy, LengthUnit, StlFormat, StlOptions, StlReport, read_stl, write_stl};
+pub use wrench::{JacobianDerivative, Wrench};

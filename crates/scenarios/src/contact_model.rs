@@ -89,9 +89,9 @@ impl<L: PressureLaw> JointForceModel for ContactJointModel<'_, L> {
             ));
         }
         let jac = q.jacobian();
-        let wc = Wrench::new(result.force, result.moment);
+        let wc = result.wrench;
         let generalized_force = -wc.generalized_force(&jac);
-        let mut d = -wc.generalized_force_derivative(q);
+        let mut d = -wc.generalized_force_derivative(&q.jacobian_derivative());
         for j in 0..6 {
             let col = derivative.wrench.column(j);
             let dw = Wrench::new(col.fixed_rows::<3>(0).into(), col.fixed_rows::<3>(3).into());

@@ -11,128 +11,10 @@
 use std::fmt;
 use std::str::FromStr;
 
-use arthro_geometry::{Dof, JointCoordinates, JointJacobian};
-use nalgebra::{Matrix6, Vector3, Vector6};
+pub use arthro_geometry::Wrench;
+use arthro_geometry::{Dof, JointCoordinates};
 
 use crate::spring::PowerLawSpring;
-
-/// A force and a moment at the tibial origin in the tibial frame (N, N*mm), exerted by the
-/// femur on the tibial component.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct Wrench {
-    /// Force, N (tibial frame: +x lateral, +y anterior, +z superior for a right knee).
-    pub force: Vector3<f64>,
-    /// Moment about the tibial origin, N*mm.
-    pub moment: Vector3<f64>,
-}
-
-impl Wrench {
-    /// A wrench from its force (N) and its moment about the tibial origin (N*mm).
-    pub fn new(force: Vector3<f64>, moment: Vector3<f64>) -> Self {
-        Self { force, moment }
-    }
-
-    /// A wrench from a force in N and a moment in N*m (the units of published loads).
-    pub fn from_newton_and_newton_metres(force_n: [f64; 3], moment_nm: [f64; 3]) -> Self {
-        Self {
-            force: Vector3::from(force_n),
-            moment: Vector3::from(moment_nm) * 1000.0,
-        }
-    }
-
-    /// The force in N and the moment in N*m (the units of published loads and of the
-    /// canonical trial channels `force_*_N`, `moment_*_Nm`), in x, y, z order: the inverse of
-    /// [`Wrench::from_newton_and_newton_metres`] (the moment, N*mm, divided by 1000).
-    pub fn to_newton_and_newton_metres(&self) -> ([f64; 3], [f64; 3]) {
-        (self.force.into(), (self.moment / 1000.0).into())
-    }
-
-    /// A force `force` (N) acting at `point` (tibial frame, mm), moved to the tibial origin:
-    /// moment `point x force` (N*mm). This is how Fregly et al. (2008) apply the axial force
-    /// at a centre of pressure.
-    pub fn force_at_point(force: Vector3<f64>, point: Vector3<f64>) -> Self {
-        Self {
-            force,
-            moment: point.cross(&force),
-        }
-    }
-
-    /// An axial force `axial_force` (N, positive in compression: the femur pushes down with
-    /// `F_z = -axial_force`) shared between the medial and the lateral compartment, the
-    /// fraction `medial_fraction` (0..=1) acting at `medial_point` and the rest at
-    /// `lateral_point` (tibial frame, mm), moved to the tibial origin. Fregly et al. (2008),
-    /// analysis 4, use 50-50 and 70-30 splits.
-    ///
-    /// Fails when `medial_fraction` is outside [0, 1] or a value is not finite.
-    pub fn axial_split(
-        axial_force: f64,
-        medial_fraction: f64,
-        medial_point: Vector3<f64>,
-        lateral_point: Vector3<f64>,
-    ) -> Result<Self, crate::ScenarioError> {
-        if !(medial_fraction.is_finite() && (0.0..=1.0).contains(&medial_fraction)) {
-            return Err(crate::ScenarioError::InvalidParameter {
-                name: "medial fraction",
-                value: medial_fraction,
-                reason: "must lie in [0, 1]",
-            });
-        }
-        if !axial_force.is_finite() {
-            return Err(crate::ScenarioError::InvalidParameter {
-                name: "axial force",
-                value: axial_force,
-                reason: "must be finite",
-            });
-        }
-        let down = |f: f64| Vector3::new(0.0, 0.0, -f);
-        let m = Self::force_at_point(down(axial_force * medial_fraction), medial_point);
-        let l = Self::force_at_point(down(axial_force * (1.0 - medial_fraction)), lateral_point);
-        Ok(Self::new(m.force + l.force, m.moment + l.moment))
-    }
-
-    /// Whether force and moment are both exactly zero.
-    pub fn is_zero(&self) -> bool {
-        self.force == Vector3::zeros() && self.moment == Vector3::zeros()
-    }
-
-    /// The generalized force of this wrench, applied to the femur, on the six joint coordinates
-    /// (N for translations, N*mm per radian for rotations, `Dof::ALL` order).
-    ///
-    /// By virtual work: the femur-fixed point at the tibial origin moves as
-    /// `v_i + omega_i x (0 - p) = v_i - omega_i x p` per unit of `q_i` (arthro-geometry's twist
-    /// columns), so `Q_i = F . (v_i - omega_i x p) + M . omega_i`.
-    pub fn generalized_force(&self, jacobian: &JointJacobian) -> Vector6<f64> {
-        let mut q = Vector6::zeros();
-        for i in 0..6 {
-            let w = jacobian.angular[i];
-            let v = jacobian.linear[i] - w.cross(&jacobian.origin);
-            q[i] = self.force.dot(&v) + self.moment.dot(&w);
-        }
-        q
-    }
-
-    /// The derivative of [`Wrench::generalized_force`] with respect to the joint coordinates
-    /// at `q`, the wrench held fixed: `d(J_i(q)^T W)/dq_j` (N/mm, N/rad, N*mm/mm, N*mm/rad).
-    ///
-    /// By central differences of the geometry-only Jacobian `JointCoordinates::jacobian`
-    /// (step 1e-5 mm or rad): its truncation error ~1e-10 |W| |p| and round-off
-    /// ~1e-16 |W| |p| / 1e-5 are both far below the contact stiffnesses they are added to.
-    pub fn generalized_force_derivative(&self, q: &JointCoordinates) -> Matrix6<f64> {
-        const STEP: f64 = 1e-5;
-        let qa = q.to_array();
-        let mut d = Matrix6::zeros();
-        for j in 0..6 {
-            let mut qp = qa;
-            let mut qm = qa;
-            qp[j] += STEP;
-            qm[j] -= STEP;
-            let gp = self.generalized_force(&JointCoordinates::from_array(qp).jacobian());
-            let gm = self.generalized_force(&JointCoordinates::from_array(qm).jacobian());
-            d.set_column(j, &((gp - gm) / (2.0 * STEP)));
-        }
-        d
-    }
-}
 
 /// What a frame's controls are built from: the measured loads and kinematics of one frame.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -141,6 +23,35 @@ pub struct FrameTargets {
     pub loads: Wrench,
     /// Measured joint coordinates (radians, millimetres).
     pub coordinates: JointCoordinates,
+}
+
+impl FrameTargets {
+    /// The targets from the twelve canonical channel values of one frame, in
+    /// `arthro_data::CanonicalChannel::ALL` order (deg, mm, N, N*m): the one mapping between
+    /// trials and targets (module documentation of the driver).
+    pub fn from_canonical(v: [f64; 12]) -> Self {
+        Self {
+            coordinates: JointCoordinates::from_degrees_mm(v[0], v[1], v[2], v[3], v[4], v[5]),
+            loads: Wrench::from_newton_and_newton_metres([v[6], v[7], v[8]], [v[9], v[10], v[11]]),
+        }
+    }
+
+    /// The inverse of [`FrameTargets::from_canonical`]: the twelve canonical channel values
+    /// (deg, mm, N, N*m).
+    pub fn to_canonical(&self) -> [f64; 12] {
+        let (force_n, moment_nm) = self.loads.to_newton_and_newton_metres();
+        let mut v = [0.0; 12];
+        for (o, x) in v.iter_mut().zip(
+            self.coordinates
+                .to_degrees_mm()
+                .into_iter()
+                .chain(force_n)
+                .chain(moment_nm),
+        ) {
+            *o = x;
+        }
+        v
+    }
 }
 
 /// How one DOF is controlled in a frame.
@@ -366,6 +277,7 @@ impl FromStr for Preset {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use nalgebra::Vector3;
 
     #[test]
     fn newton_metres_round_trip() {

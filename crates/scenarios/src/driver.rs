@@ -73,7 +73,7 @@ use arthro_data::{CanonicalChannel, Trial};
 use arthro_geometry::{Dof, JointCoordinates};
 use rayon::prelude::*;
 
-use crate::control::{FrameTargets, Preset, Scenario, Wrench};
+use crate::control::{FrameTargets, Preset, Scenario};
 use crate::error::ScenarioError;
 use crate::joint_model::JointModel;
 use crate::solver::{FrameSolution, FrameStatus, SolverOptions, solve_frame};
@@ -343,17 +343,26 @@ fn frame_targets_named(name: &str, trial: &Trial) -> Result<Vec<FrameTargets>, S
         columns.push(values);
     }
     Ok((0..trial.len())
-        .map(|k| {
-            let v = |i: usize| columns[i][k];
-            FrameTargets {
-                coordinates: JointCoordinates::from_degrees_mm(v(0), v(1), v(2), v(3), v(4), v(5)),
-                loads: Wrench::from_newton_and_newton_metres(
-                    [v(6), v(7), v(8)],
-                    [v(9), v(10), v(11)],
-                ),
-            }
-        })
+        .map(|k| FrameTargets::from_canonical(std::array::from_fn(|i| columns[i][k])))
         .collect())
+}
+
+/// A trial of the twelve canonical channels from per-frame targets on the time base `time_s`
+/// (s): the inverse of [`frame_targets`] ([`FrameTargets::to_canonical`]), without metadata.
+///
+/// # Errors
+/// arthro-data's error when the time base is invalid or its length differs from the number of
+/// targets.
+pub fn trial_from_targets(
+    time_s: Vec<f64>,
+    targets: &[FrameTargets],
+) -> Result<Trial, arthro_data::DataError> {
+    let values: Vec<[f64; 12]> = targets.iter().map(FrameTargets::to_canonical).collect();
+    let mut trial = Trial::new(time_s)?;
+    for (i, c) in CanonicalChannel::ALL.into_iter().enumerate() {
+        trial = trial.with_canonical(c, values.iter().map(|v| v[i]).collect())?;
+    }
+    Ok(trial)
 }
 
 /// Simulates `trial` frame by frame on `model` under `scenario` (see the module documentation).
@@ -524,8 +533,7 @@ fn cop(c: &CompartmentResult) -> [f64; 2] {
 fn row(sol: &FrameSolution, contact: &ContactResult, ligament_forces: &[f64]) -> Vec<f64> {
     let mut r = Vec::with_capacity(32 + ligament_forces.len());
     r.extend(sol.coordinates.to_degrees_mm());
-    let (force_n, moment_nm) =
-        Wrench::new(contact.force, contact.moment).to_newton_and_newton_metres();
+    let (force_n, moment_nm) = contact.wrench.to_newton_and_newton_metres();
     r.extend(force_n);
     r.extend(moment_nm);
     r.extend(cop(&contact.total));

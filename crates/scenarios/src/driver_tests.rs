@@ -162,7 +162,7 @@ fn dc_then_lc_with_the_produced_loads_reproduces_the_kinematics() {
         let q = dc_targets[k].coordinates;
         let w = dc_targets[k].loads;
         let response = crate::solver::JointForceModel::evaluate(&mut forces, &q).unwrap();
-        let dw = w.generalized_force_derivative(&q);
+        let dw = w.generalized_force_derivative(&q.jacobian_derivative());
         let kmat = nalgebra::DMatrix::from_fn(5, 5, |a, b| {
             let (i, j) = (unknowns[a].index(), unknowns[b].index());
             let applied = if unknowns[a] == Dof::Ml {

@@ -355,12 +355,24 @@ fn evaluate<M: JointForceModel + ?Sized>(
     let mut spring_load = [0.0; 6];
     let jac = q.jacobian();
     let qa = q.to_array();
+    // The Jacobians around q, computed once for every load of the frame, and the derivative of
+    // the last wrench seen (the load-controlled DOFs of a preset share one wrench).
+    let mut around: Option<arthro_geometry::JacobianDerivative> = None;
+    let mut last: Option<(Wrench, Matrix6<f64>)> = None;
     for dof in Dof::ALL {
         let i = dof.index();
         let control = scenario.control(dof);
         if let Some(w) = load_of(control).filter(|w| !w.is_zero()) {
             applied[i] = w.generalized_force(&jac)[i];
-            let dg = w.generalized_force_derivative(&q);
+            let dg = match &last {
+                Some((seen, dg)) if seen == w => *dg,
+                _ => {
+                    let around = around.get_or_insert_with(|| q.jacobian_derivative());
+                    let dg = w.generalized_force_derivative(around);
+                    last = Some((*w, dg));
+                    dg
+                }
+            };
             for j in 0..6 {
                 stiffness[(i, j)] -= dg[(i, j)];
             }

@@ -121,7 +121,7 @@ fn sphere_on_layer_under_axial_load_sinks_to_the_closed_form_depth() {
     let got = -sol.coordinates.si;
     assert!((got - delta).abs() < 3.75e-4, "depth {got}");
     let res = cm.contact_at(&sol.coordinates).unwrap();
-    assert!((res.force.z + f).abs() <= opts.force_tolerance);
+    assert!((res.wrench.force.z + f).abs() <= opts.force_tolerance);
 }
 
 #[test]

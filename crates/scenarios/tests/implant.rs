@@ -84,7 +84,7 @@ fn lc_dc_round_trips_on_the_ultra_congruent_implant() {
     // kinematics back (started from the nominal pose, not from the answer).
     let res = cm.contact_at(&dc.coordinates).unwrap();
     let reverse = FrameTargets {
-        loads: Wrench::new(res.force, res.moment),
+        loads: Wrench::new(res.wrench.force, res.wrench.moment),
         coordinates: dc.coordinates,
     };
     let lc2 = solve_frame(&mut cm, &Scenario::lc(&reverse), &start, &opts).unwrap();
@@ -130,7 +130,7 @@ fn ldcs_with_consistent_loads_and_kinematics_keeps_ap_ie_inside_the_bound() {
     assert_converged(&dc, &opts, "dc");
     let res = cm.contact_at(&dc.coordinates).unwrap();
     let frame = FrameTargets {
-        loads: Wrench::new(res.force, res.moment),
+        loads: Wrench::new(res.wrench.force, res.wrench.moment),
         coordinates: dc.coordinates,
     };
     let mut start = nominal;

@@ -223,7 +223,10 @@ pub fn axial_and_cop(w: &Wrench) -> Result<(f64, [f64; 2]), Error> {
             "axial force F_z = {fz} N is not compressive: no centre of pressure"
         )));
     }
-    Ok((-fz, [-w.moment.y / fz, w.moment.x / fz]))
+    let cop = w
+        .centre_of_pressure(&Vector3::zeros(), &Vector3::z())
+        .ok_or_else(|| Error::Input(format!("no centre of pressure for F_z = {fz} N")))?;
+    Ok((-fz, [cop.x, cop.y]))
 }
 
 /// The wrench the nominal simulation applies: the axial force alone at the centre of

@@ -4,7 +4,9 @@
 use arthro::contact::{ContactModel, FreglyLaw};
 use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::JointCoordinates;
-use arthro::scenarios::{Control, FrameTargets, JointModel, Scenario, ScenarioError, Wrench};
+use arthro::scenarios::{
+    Control, FrameTargets, JointModel, Scenario, ScenarioError, frame_targets,
+};
 
 use super::ligaments::{Bundle, ligament};
 use super::transform::SlopeTransform;
@@ -59,40 +61,34 @@ const LOADS: [CanonicalChannel; 6] = [
 /// rotated into the component frame ([`SlopeTransform::load_in_component`]) and flexion
 /// shifted ([`SlopeTransform::component_flexion`]); the other kinematic channels unchanged (they
 /// are not used: the five DOFs are load-controlled and the solve starts from the nominal pose).
+/// The loads are read and written through the driver's one mapping of trials to targets
+/// ([`frame_targets`], [`arthro::scenarios::FrameTargets::to_canonical`]).
 ///
 /// # Errors
-/// A missing canonical channel.
+/// A missing or non-finite canonical channel.
 pub fn trial_at_slope(trial: &Trial, slope: &SlopeTransform) -> Result<Trial, Error> {
-    let get = |c: CanonicalChannel| {
-        trial
-            .canonical(c)
-            .map(<[f64]>::to_vec)
-            .ok_or_else(|| Error::Input(format!("trial has no `{}` channel", c.name())))
-    };
-    let loads: Vec<Vec<f64>> = LOADS.iter().map(|c| get(*c)).collect::<Result<_, _>>()?;
-    let fe = get(CanonicalChannel::Fe)?;
+    let targets = frame_targets(trial).map_err(|e| Error::Input(e.to_string()))?;
     let mut out = trial.clone();
-    let n = trial.len();
-    let mut rotated = vec![vec![0.0; n]; 6];
-    for k in 0..n {
-        let w = Wrench::from_newton_and_newton_metres(
-            [loads[0][k], loads[1][k], loads[2][k]],
-            [loads[3][k], loads[4][k], loads[5][k]],
-        );
-        let c = slope.load_in_component(&w);
-        for i in 0..3 {
-            rotated[i][k] = c.force[i];
-            rotated[3 + i][k] = c.moment[i] / 1000.0;
-        }
-    }
-    for (c, v) in LOADS.iter().zip(&rotated) {
+    let rotated: Vec<[f64; 12]> = targets
+        .iter()
+        .map(|t| {
+            FrameTargets {
+                loads: slope.load_in_component(&t.loads),
+                ..*t
+            }
+            .to_canonical()
+        })
+        .collect();
+    for (i, c) in LOADS.iter().enumerate() {
         if let Some(x) = out.values_mut(c.name()) {
-            x.copy_from_slice(v);
+            for (o, v) in x.iter_mut().zip(&rotated) {
+                *o = v[6 + i];
+            }
         }
     }
     if let Some(x) = out.values_mut(CanonicalChannel::Fe.name()) {
-        for (o, f) in x.iter_mut().zip(&fe) {
-            *o = slope.component_flexion(f.to_radians()).to_degrees();
+        for o in x.iter_mut() {
+            *o = slope.component_flexion(o.to_radians()).to_degrees();
         }
     }
     Ok(out)
@@ -114,6 +110,7 @@ mod tests {
     use crate::tibial_slope::ligaments::bundles;
     use arthro::contact::nalgebra::Vector3;
     use arthro::geometry::implant::Preset;
+    use arthro::scenarios::Wrench;
     use arthro::scenarios::{FrameStatus, solve_frame};
 
     /// The early check of the issue: one walking-like frame (20 deg flexion, 2000 N axial,

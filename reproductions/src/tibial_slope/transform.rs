@@ -80,8 +80,10 @@ impl SlopeTransform {
     /// A measured load (component frame of the baseline implant, N and N*mm about the common
     /// origin) in the component frame of this model: `Rx(-d) W`.
     pub fn load_in_component(&self, measured: &Wrench) -> Wrench {
-        let r = Rotation3::from_axis_angle(&Vector3::x_axis(), -self.change_rad());
-        Wrench::new(r * measured.force, r * measured.moment)
+        measured.rotated(&Rotation3::from_axis_angle(
+            &Vector3::x_axis(),
+            -self.change_rad(),
+        ))
     }
 
     /// A point of the tibial bone (bone frame, mm) in the component frame: `Rx(-s) p`.

@@ -166,8 +166,8 @@ fn point(p: &Option<Point3<f64>>) -> serde_json::Value {
 
 fn to_json(r: &ContactResult) -> serde_json::Value {
     serde_json::json!({
-        "force_N": vec3(&r.force),
-        "moment_Nm": vec3(&(r.moment / 1000.0)),
+        "force_N": vec3(&r.wrench.force),
+        "moment_Nm": vec3(&(r.wrench.moment / 1000.0)),
         "cop_mm": point(&r.total.cop),
         "cop_medial_mm": point(&r.medial.cop),
         "cop_lateral_mm": point(&r.lateral.cop),
@@ -186,11 +186,11 @@ fn print_table(r: &ContactResult) {
         p.map(|p| format!("{:9.3} {:9.3} {:9.3}", p.x, p.y, p.z))
             .unwrap_or_else(|| "        -         -         -".into())
     };
-    let m = r.moment / 1000.0;
+    let m = r.wrench.moment / 1000.0;
     println!("quantity            x         y         z");
     println!(
         "force_N     {:9.3} {:9.3} {:9.3}",
-        r.force.x, r.force.y, r.force.z
+        r.wrench.force.x, r.wrench.force.y, r.wrench.force.z
     );
     println!("moment_Nm   {:9.4} {:9.4} {:9.4}", m.x, m.y, m.z);
     println!("cop_mm      {}", fmt(&r.total.cop));
