@@ -69,7 +69,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let mut wrench = Matrix6::zeros();
         let mut energy_gradient = Vector6::zeros();
         for (e, s) in states.iter().enumerate() {
-            if s.status != 1 {
+            if s.status != crate::evaluate::ElementStatus::InContact {
                 continue;
             }
             let c = layer.centroid(e);

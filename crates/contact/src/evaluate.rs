@@ -194,8 +194,19 @@ pub(crate) struct ElementState {
     pub law: LawPoint,
     /// Unit normal of the femoral triangle hit, tibial frame (for the derivative).
     pub hit_normal: Vector3<f64>,
-    /// 0: no contact, 1: in contact, 2: law failed.
-    pub status: u8,
+    /// Whether the element is in contact.
+    pub status: ElementStatus,
+}
+
+/// Whether an element is in contact ([`ElementState::status`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ElementStatus {
+    /// Out of contact (or no pressure): contributes nothing.
+    Free,
+    /// In contact with a positive pressure.
+    InContact,
+    /// The pressure law failed (left out of the sums, reported as a failure).
+    LawFailed,
 }
 
 impl ElementState {
@@ -207,7 +218,7 @@ impl ElementState {
             energy: 0.0,
         },
         hit_normal: Vector3::new(0.0, 0.0, 0.0),
-        status: 0,
+        status: ElementStatus::Free,
     };
 }
 
@@ -435,12 +446,16 @@ impl<L: PressureLaw> ContactModel<L> {
                 depth,
                 law,
                 hit_normal,
-                status: if law.pressure > 0.0 { 1 } else { 0 },
+                status: if law.pressure > 0.0 {
+                    ElementStatus::InContact
+                } else {
+                    ElementStatus::Free
+                },
             },
             Err(_) => ElementState {
                 depth,
                 hit_normal,
-                status: 2,
+                status: ElementStatus::LawFailed,
                 ..ElementState::NONE
             },
         }
@@ -458,7 +473,7 @@ impl<L: PressureLaw> ContactModel<L> {
             pressure.push(s.law.pressure);
             depth.push(s.depth);
             match s.status {
-                1 => {
+                ElementStatus::InContact => {
                     let c = self.layer.centroids[i];
                     let a = self.layer.areas[i];
                     let pa = s.law.pressure * a;
@@ -467,7 +482,7 @@ impl<L: PressureLaw> ContactModel<L> {
                     energy += a * s.law.energy;
                     acc[self.layer.lateral[i] as usize].add(f, pa, c, a, s.law.pressure);
                 }
-                2 => {
+                ElementStatus::LawFailed => {
                     let thickness = self.layer.thickness[i];
                     let error = self.law.evaluate(s.depth, thickness).err().unwrap_or(
                         ContactError::Overclosed {
@@ -477,7 +492,7 @@ impl<L: PressureLaw> ContactModel<L> {
                     );
                     failures.push(ElementFailure { element: i, error });
                 }
-                _ => {}
+                ElementStatus::Free => {}
             }
         }
         let [medial, lateral] = acc;

@@ -16,7 +16,7 @@
 //! parallel to the element (depth is measured along the element normal, the force acts along
 //! it), so the solver's energy line search is backed by its residual test.
 
-use arthro_contact::{ContactCache, ContactModel, ContactResult, PressureLaw};
+use arthro_contact::{ContactCache, ContactError, ContactModel, ContactResult, PressureLaw};
 use arthro_geometry::JointCoordinates;
 
 use crate::control::Wrench;
@@ -60,14 +60,15 @@ impl<'m, L: PressureLaw> ContactJointModel<'m, L> {
         }
         self.model
             .evaluate(&q.to_pose(), &mut self.cache)
-            .map_err(|e| model_error(q, &e))
+            .map_err(|e| contact_error(q, String::new(), e))
     }
 }
 
-fn model_error(q: &JointCoordinates, e: &dyn std::fmt::Display) -> ScenarioError {
-    ScenarioError::Model {
+fn contact_error(q: &JointCoordinates, detail: String, source: ContactError) -> ScenarioError {
+    ScenarioError::Contact {
         at: format!("{:?}", q.to_array()),
-        message: e.to_string(),
+        detail,
+        source,
     }
 }
 
@@ -76,16 +77,16 @@ impl<L: PressureLaw> JointForceModel for ContactJointModel<'_, L> {
         let (result, derivative) = self
             .model
             .evaluate_with_derivative(q, &mut self.cache)
-            .map_err(|e| model_error(q, &e))?;
+            .map_err(|e| contact_error(q, String::new(), e))?;
         if let Some(f) = result.failures.first() {
-            return Err(model_error(
+            return Err(contact_error(
                 q,
-                &format!(
-                    "{} element(s) failed, first element {}: {}",
+                format!(
+                    "{} element(s) failed, first element {}: ",
                     result.failures.len(),
-                    f.element,
-                    f.error
+                    f.element
                 ),
+                f.error.clone(),
             ));
         }
         let jac = q.jacobian();

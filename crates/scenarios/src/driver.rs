@@ -170,47 +170,6 @@ pub struct DriverOptions {
     pub start: Option<JointCoordinates>,
 }
 
-/// How a frame ended.
-#[derive(Debug, Clone, PartialEq)]
-pub enum FrameOutcome {
-    /// Every unknown's residual within tolerance, in contact (`status` 0).
-    Converged,
-    /// The iteration budget ran out or no step was accepted (`status` 1).
-    NotConverged,
-    /// The contact was lost (`status` 2).
-    NoContact,
-    /// The model could not be evaluated (`status` 3); the message says why.
-    ModelError(String),
-}
-
-impl FrameOutcome {
-    /// The `status` channel's code: 0 converged, 1 not converged, 2 no contact, 3 model error.
-    pub fn code(&self) -> u8 {
-        match self {
-            FrameOutcome::Converged => 0,
-            FrameOutcome::NotConverged => 1,
-            FrameOutcome::NoContact => 2,
-            FrameOutcome::ModelError(_) => 3,
-        }
-    }
-
-    /// Whether the frame converged.
-    pub fn is_converged(&self) -> bool {
-        *self == FrameOutcome::Converged
-    }
-}
-
-impl std::fmt::Display for FrameOutcome {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            FrameOutcome::Converged => f.write_str("converged"),
-            FrameOutcome::NotConverged => f.write_str("not converged"),
-            FrameOutcome::NoContact => f.write_str("no contact"),
-            FrameOutcome::ModelError(m) => write!(f, "model error: {m}"),
-        }
-    }
-}
-
 /// The solver's report of one frame.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FrameReport {
@@ -219,7 +178,7 @@ pub struct FrameReport {
     /// The frame's time, s.
     pub time_s: f64,
     /// How the frame ended.
-    pub outcome: FrameOutcome,
+    pub status: FrameStatus,
     /// Newton iterations used.
     pub iterations: usize,
     /// The unknown DOF with the largest residual relative to its tolerance.
@@ -239,7 +198,7 @@ impl std::fmt::Display for FrameReport {
             "frame {} (t = {} s): {} after {} iterations, largest residual {:.3e} in {}",
             self.frame,
             self.time_s,
-            self.outcome,
+            self.status,
             self.iterations,
             self.worst_residual,
             self.worst_dof.name()
@@ -263,13 +222,13 @@ impl SimulatedTrial {
     pub fn failures(&self) -> Vec<&FrameReport> {
         self.frames
             .iter()
-            .filter(|f| !f.outcome.is_converged())
+            .filter(|f| !f.status.is_converged())
             .collect()
     }
 
     /// Whether every frame converged.
     pub fn all_converged(&self) -> bool {
-        self.frames.iter().all(|f| f.outcome.is_converged())
+        self.frames.iter().all(|f| f.status.is_converged())
     }
 
     /// This trial if every frame converged, else [`ScenarioError::TrialFailed`] naming the trial,
@@ -286,7 +245,7 @@ impl SimulatedTrial {
             frames: self.frames.len(),
             frame: first.frame,
             time_s: first.time_s,
-            status: first.outcome.to_string(),
+            status: first.status.to_string(),
             dof: first.worst_dof.name(),
             residual: first.worst_residual,
         })
@@ -690,27 +649,23 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
         let solved =
             solve_frame_with_restarts(&mut forces, &scenario, (tries[0], &tries[1..]), opts)
                 .and_then(|sol| {
-                    let contact = forces.0.contact_at(&sol.coordinates)?;
+                    let contact = forces.contact.contact_at(&sol.coordinates)?;
                     Ok((sol, contact))
                 });
         match solved {
             Ok((sol, contact)) => {
                 let (worst_dof, worst_residual) = sol.worst_residual(opts);
                 let ratio = worst_residual.abs() / opts.tolerance(worst_dof);
-                let outcome = match sol.status {
-                    FrameStatus::Converged => FrameOutcome::Converged,
-                    FrameStatus::NotConverged => FrameOutcome::NotConverged,
-                    FrameStatus::NoContact => FrameOutcome::NoContact,
-                };
+                let status = sol.status.clone();
                 let ligament_forces: Vec<f64> = forces
-                    .1
+                    .ligaments
                     .iter()
                     .map(|l| l.state(&sol.coordinates).force)
                     .collect();
                 let mut values = row(&sol, &contact, &ligament_forces);
-                values.extend([f64::from(outcome.code()), sol.iterations as f64, ratio]);
+                values.extend([f64::from(status.code()), sol.iterations as f64, ratio]);
                 rows.push(values);
-                if outcome.is_converged() {
+                if status.is_converged() {
                     if history.len() == 2 {
                         history.remove(0);
                     }
@@ -719,7 +674,7 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
                 frames.push(FrameReport {
                     frame: k,
                     time_s,
-                    outcome,
+                    status,
                     iterations: sol.iterations,
                     worst_dof,
                     worst_residual,
@@ -727,16 +682,16 @@ fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
                 });
             }
             Err(e) => {
-                let outcome = FrameOutcome::ModelError(e.to_string());
+                let status = FrameStatus::ModelError(e.to_string());
                 let mut values = vec![f64::NAN; names.len()];
                 let n = values.len();
-                values[n - 3] = f64::from(outcome.code());
+                values[n - 3] = f64::from(status.code());
                 values[n - 2] = 0.0;
                 rows.push(values);
                 frames.push(FrameReport {
                     frame: k,
                     time_s,
-                    outcome,
+                    status,
                     iterations: 0,
                     worst_dof: Dof::Fe,
                     worst_residual: f64::NAN,

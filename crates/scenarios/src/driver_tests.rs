@@ -228,7 +228,7 @@ fn an_impossible_frame_is_reported_and_kept_marked() {
     let sim = simulate_trial(&model(), &t, &Preset::Dc, &DriverOptions::default()).unwrap();
     let failed: Vec<usize> = sim.failures().iter().map(|f| f.frame).collect();
     assert_eq!(failed, vec![5]);
-    assert_eq!(sim.frames[5].outcome, FrameOutcome::NoContact);
+    assert_eq!(sim.frames[5].status, FrameStatus::NoContact);
     let status = sim.output.values(channels::STATUS).unwrap();
     assert_eq!(status[5], 2.0);
     assert!(status.iter().enumerate().all(|(k, s)| k == 5 || *s == 0.0));
@@ -400,7 +400,7 @@ fn a_frame_report_reads_as_documented() {
     let report = FrameReport {
         frame: 12,
         time_s: 0.12,
-        outcome: FrameOutcome::NotConverged,
+        status: FrameStatus::NotConverged,
         iterations: 200,
         worst_dof: Dof::Si,
         worst_residual: 1.234,

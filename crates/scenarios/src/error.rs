@@ -25,6 +25,19 @@ pub enum ScenarioError {
         /// The model's own message.
         message: String,
     },
+    /// The contact model could not be evaluated at a pose: the contact pass failed, or some
+    /// elements' pressure law did (`detail` says how many and which first). The contact error
+    /// is the [`std::error::Error::source`].
+    #[error("joint model evaluation failed at {at}: {detail}{source}")]
+    Contact {
+        /// The coordinates at which the evaluation failed.
+        at: String,
+        /// Empty when the pass itself failed, else `<n> element(s) failed, first element <i>: `.
+        detail: String,
+        /// The contact pass's error (for failed elements, the first element's).
+        #[source]
+        source: arthro_contact::ContactError,
+    },
     /// The model returned a non-finite generalized force or derivative; check the model inputs
     /// at the named coordinates.
     #[error("joint model returned a non-finite value at {at}")]

@@ -15,10 +15,28 @@ use nalgebra::Vector3;
 use crate::contact_model::ContactJointModel;
 use crate::error::ScenarioError;
 use crate::ligament::Ligament;
-use crate::solver::Combined;
+use crate::solver::{JointForceModel, ModelResponse};
 
-/// The force model of one trial: contact (with its search cache) plus the ligaments.
-pub type JointForces<'m, L> = Combined<ContactJointModel<'m, L>, Vec<Ligament>>;
+/// The force model of one trial: contact (with its search cache) plus the ligaments; their
+/// generalized forces, derivatives and energies add.
+#[derive(Debug)]
+pub struct JointForces<'m, L> {
+    /// The contact, with its search cache.
+    pub contact: ContactJointModel<'m, L>,
+    /// The ligaments, in the model's order.
+    pub ligaments: Vec<Ligament>,
+}
+
+impl<L: PressureLaw> JointForceModel for JointForces<'_, L> {
+    fn evaluate(
+        &mut self,
+        q: &arthro_geometry::JointCoordinates,
+    ) -> Result<ModelResponse, ScenarioError> {
+        let contact = self.contact.evaluate(q)?;
+        let ligaments = self.ligaments.evaluate(q)?;
+        Ok(contact.combine(ligaments))
+    }
+}
 
 /// A ligament with a name (used in output channel names: `ligament_<name>_N`).
 #[derive(Debug, Clone, PartialEq)]
@@ -36,10 +54,11 @@ pub struct JointModel<L> {
     ligaments: Vec<NamedLigament>,
 }
 
-fn contact_error(what: &str, e: &dyn std::fmt::Display) -> ScenarioError {
-    ScenarioError::Model {
+fn contact_error(what: &str, source: arthro_contact::ContactError) -> ScenarioError {
+    ScenarioError::Contact {
         at: what.to_string(),
-        message: e.to_string(),
+        detail: String::new(),
+        source,
     }
 }
 
@@ -57,10 +76,10 @@ impl<L: PressureLaw> JointModel<L> {
     /// `law`.
     ///
     /// # Errors
-    /// [`ScenarioError::Model`] if arthro-contact refuses the meshes.
+    /// [`ScenarioError::Contact`] if arthro-contact refuses the meshes.
     pub fn from_implant(implant: &Implant, law: L) -> Result<Self, ScenarioError> {
         let contact = ContactModel::from_implant(implant, law)
-            .map_err(|e| contact_error("implant contact", &e))?;
+            .map_err(|e| contact_error("implant contact", e))?;
         Ok(Self::new(contact))
     }
 
@@ -69,7 +88,7 @@ impl<L: PressureLaw> JointModel<L> {
     /// turned toward `+z` (the femur) if they point down. Compartments: medial for `x < 0`.
     ///
     /// # Errors
-    /// [`ScenarioError::Model`] if arthro-contact refuses the meshes or the thickness.
+    /// [`ScenarioError::Contact`] if arthro-contact refuses the meshes or the thickness.
     pub fn from_meshes(
         femur: &TriMesh,
         insert: &TriMesh,
@@ -77,23 +96,23 @@ impl<L: PressureLaw> JointModel<L> {
         law: L,
     ) -> Result<Self, ScenarioError> {
         let mut layer = InsertLayer::new(insert, Thickness::Uniform(thickness_mm))
-            .map_err(|e| contact_error("insert layer", &e))?;
+            .map_err(|e| contact_error("insert layer", e))?;
         layer.orient_toward(&Vector3::z());
         let surface =
-            FemoralSurface::new(femur).map_err(|e| contact_error("femoral surface", &e))?;
+            FemoralSurface::new(femur).map_err(|e| contact_error("femoral surface", e))?;
         Ok(Self::new(ContactModel::new(layer, surface, law)))
     }
 
     /// Replaces the contact options (search window, parallel element pass).
     ///
     /// # Errors
-    /// [`ScenarioError::Model`] if arthro-contact refuses the options (a window that is not
+    /// [`ScenarioError::Contact`] if arthro-contact refuses the options (a window that is not
     /// finite and > 0 mm).
     pub fn with_contact_options(mut self, options: ContactOptions) -> Result<Self, ScenarioError> {
         self.contact = self
             .contact
             .with_options(options)
-            .map_err(|e| contact_error("contact options", &e))?;
+            .map_err(|e| contact_error("contact options", e))?;
         Ok(self)
     }
 
@@ -135,9 +154,34 @@ impl<L: PressureLaw> JointModel<L> {
     /// A fresh force model for one trial (contact with an empty search cache, plus the
     /// ligaments), for [`crate::solve_frame`].
     pub fn force_model(&self) -> JointForces<'_, L> {
-        Combined(
-            ContactJointModel::new(&self.contact),
-            self.ligaments.iter().map(|l| l.ligament).collect(),
-        )
+        JointForces {
+            contact: ContactJointModel::new(&self.contact),
+            ligaments: self.ligaments.iter().map(|l| l.ligament).collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro_contact::{ContactError, LinearLaw};
+    use arthro_geometry::ImplantParams;
+
+    #[test]
+    fn a_refused_contact_setting_keeps_the_contact_error_as_its_source() {
+        let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(3.0))
+            .expect("coarse preset builds");
+        let model = JointModel::from_implant(&implant, LinearLaw::new(463.0, 0.46).unwrap()).unwrap();
+        let bad = ContactOptions {
+            window: -1.0,
+            ..ContactOptions::default()
+        };
+        let err = model.with_contact_options(bad).unwrap_err();
+        let source = std::error::Error::source(&err).expect("the contact error is the source");
+        let contact = source
+            .downcast_ref::<ContactError>()
+            .expect("of arthro-contact's type");
+        assert!(contact.to_string().contains("window"), "{contact}");
+        assert!(err.to_string().contains("contact options"), "{err}");
     }
 }

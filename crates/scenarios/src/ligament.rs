@@ -30,6 +30,7 @@ use nalgebra::{Matrix6, Vector3, Vector6};
 
 use crate::error::ScenarioError;
 use crate::kinematics::femoral_point;
+use crate::solver::{ContactState, JointForceModel, ModelResponse};
 
 /// Strain at which OpenSim's damping phase-in step reaches one (Simbody `Function::Step`).
 pub const DAMPING_STEP_STRAIN: f64 = 0.01;
@@ -346,6 +347,20 @@ impl Ligament {
 
 fn femoral_point_position(q: &JointCoordinates, x_f: &Vector3<f64>) -> Vector3<f64> {
     (q.to_pose() * nalgebra::Point3::from(*x_f)).coords
+}
+
+/// A ligament alone as a joint model (its tension's generalized force, the exact derivative
+/// and its energy; no contact).
+impl JointForceModel for Ligament {
+    fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError> {
+        let (generalized_force, derivative) = self.generalized_force(q);
+        Ok(ModelResponse {
+            generalized_force,
+            derivative,
+            energy: Some(self.energy(q)),
+            contact: ContactState::NotApplicable,
+        })
+    }
 }
 
 #[cfg(test)]

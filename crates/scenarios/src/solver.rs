@@ -83,7 +83,6 @@ use nalgebra::{DMatrix, DVector, Matrix6, Vector6};
 
 use crate::control::{Control, Scenario, Wrench};
 use crate::error::ScenarioError;
-use crate::ligament::Ligament;
 
 /// Whether a model's contact is active.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -129,18 +128,6 @@ pub trait JointForceModel {
     fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError>;
 }
 
-impl JointForceModel for Ligament {
-    fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError> {
-        let (generalized_force, derivative) = self.generalized_force(q);
-        Ok(ModelResponse {
-            generalized_force,
-            derivative,
-            energy: Some(self.energy(q)),
-            contact: ContactState::NotApplicable,
-        })
-    }
-}
-
 impl<M: JointForceModel> JointForceModel for [M] {
     fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError> {
         let mut total = ModelResponse {
@@ -150,7 +137,7 @@ impl<M: JointForceModel> JointForceModel for [M] {
             contact: ContactState::NotApplicable,
         };
         for m in self.iter_mut() {
-            total = add(total, m.evaluate(q)?);
+            total = total.combine(m.evaluate(q)?);
         }
         Ok(total)
     }
@@ -162,23 +149,32 @@ impl<M: JointForceModel> JointForceModel for Vec<M> {
     }
 }
 
-/// Two models acting together (for example contact plus ligaments): forces, derivatives and
-/// energies add.
+/// Two models acting together: forces, derivatives and energies add (the trial driver's
+/// contact plus ligaments is [`crate::JointForces`]).
 #[derive(Debug, Clone)]
-pub struct Combined<A, B>(pub A, pub B);
+pub struct Combined<A, B> {
+    /// The first model.
+    pub first: A,
+    /// The second model.
+    pub second: B,
+}
 
-fn add(a: ModelResponse, b: ModelResponse) -> ModelResponse {
-    ModelResponse {
-        generalized_force: a.generalized_force + b.generalized_force,
-        derivative: a.derivative + b.derivative,
-        energy: a.energy.zip(b.energy).map(|(x, y)| x + y),
-        contact: a.contact.combine(b.contact),
+impl ModelResponse {
+    /// The response of two models acting together: generalized forces and derivatives add,
+    /// energies add when both have one, contact states combine.
+    pub fn combine(self, other: ModelResponse) -> ModelResponse {
+        ModelResponse {
+            generalized_force: self.generalized_force + other.generalized_force,
+            derivative: self.derivative + other.derivative,
+            energy: self.energy.zip(other.energy).map(|(x, y)| x + y),
+            contact: self.contact.combine(other.contact),
+        }
     }
 }
 
 impl<A: JointForceModel, B: JointForceModel> JointForceModel for Combined<A, B> {
     fn evaluate(&mut self, q: &JointCoordinates) -> Result<ModelResponse, ScenarioError> {
-        Ok(add(self.0.evaluate(q)?, self.1.evaluate(q)?))
+        Ok(self.first.evaluate(q)?.combine(self.second.evaluate(q)?))
     }
 }
 
@@ -229,24 +225,48 @@ impl SolverOptions {
     }
 }
 
-/// How a frame ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How a frame ended (the solver's status of a [`FrameSolution`], and the trial driver's of
+/// each frame: `crate::FrameReport::status`).
+#[derive(Debug, Clone, PartialEq, Eq)]
 pub enum FrameStatus {
-    /// Every unknown's residual is within tolerance and the model is in contact (or has none).
+    /// Every unknown's residual is within tolerance and the model is in contact (or has none)
+    /// (`status` code 0).
     Converged,
-    /// The iteration budget ran out, or no step could be accepted, with the model in contact.
+    /// The iteration budget ran out, or no step could be accepted, with the model in contact
+    /// (code 1).
     NotConverged,
-    /// The model has contact and none of it is active at the last iterate.
+    /// The model has contact and none of it is active at the last iterate (code 2).
     NoContact,
+    /// The model could not be evaluated (code 3; only the trial driver reports it, the solver
+    /// returns the error); the message says why.
+    ModelError(String),
+}
+
+impl FrameStatus {
+    /// The `status` channel's code: 0 converged, 1 not converged, 2 no contact, 3 model error.
+    pub fn code(&self) -> u8 {
+        match self {
+            FrameStatus::Converged => 0,
+            FrameStatus::NotConverged => 1,
+            FrameStatus::NoContact => 2,
+            FrameStatus::ModelError(_) => 3,
+        }
+    }
+
+    /// Whether the frame converged.
+    pub fn is_converged(&self) -> bool {
+        *self == FrameStatus::Converged
+    }
 }
 
 impl fmt::Display for FrameStatus {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            FrameStatus::Converged => "converged",
-            FrameStatus::NotConverged => "not converged",
-            FrameStatus::NoContact => "no contact",
-        })
+        match self {
+            FrameStatus::Converged => f.write_str("converged"),
+            FrameStatus::NotConverged => f.write_str("not converged"),
+            FrameStatus::NoContact => f.write_str("no contact"),
+            FrameStatus::ModelError(m) => write!(f, "model error: {m}"),
+        }
     }
 }
 

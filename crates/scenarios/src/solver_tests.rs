@@ -1,6 +1,7 @@
 //! Solver tests on an analytic toy joint whose equilibria are known in closed form.
 
 use super::*;
+use crate::Ligament;
 use crate::control::FrameTargets;
 use nalgebra::{Matrix6, Vector3};
 
@@ -319,7 +320,10 @@ fn ligament_restraint_balances_a_load() {
         &JointCoordinates::from_degrees_mm(30.0, 0.0, 0.0, 0.0, 0.0, -0.3),
     )
     .unwrap();
-    let mut model = Combined(dish, vec![lig]);
+    let mut model = Combined {
+        first: dish,
+        second: vec![lig],
+    };
     let frame = FrameTargets {
         loads: Wrench::new(Vector3::new(0.0, 0.0, -1500.0), Vector3::zeros()),
         coordinates: JointCoordinates::from_degrees_mm(30.0, 0.0, 0.0, 0.0, 0.0, 0.0),

@@ -6,7 +6,7 @@ use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::{Dof, JointCoordinates};
 use arthro::scenarios::driver::channels;
 use arthro::scenarios::{
-    Control, DriverOptions, FrameOutcome, FrameTargets, JointModel, Scenario, ScenarioBuilder,
+    Control, DriverOptions, FrameStatus, FrameTargets, JointModel, Scenario, ScenarioBuilder,
     ScenarioError, SimulatedTrial, TrialJob, Wrench, simulate_batch,
 };
 
@@ -221,10 +221,10 @@ pub(crate) struct Run {
 
 /// Whether a frame's outcome is a failure. With every DOF prescribed nothing is solved, so
 /// "no contact" is a result (both sides lifted off, zero force), not a failure.
-fn failed(case: &Case, outcome: &FrameOutcome) -> bool {
+fn failed(case: &Case, outcome: &FrameStatus) -> bool {
     match outcome {
-        FrameOutcome::Converged => false,
-        FrameOutcome::NoContact => case.control != CaseControl::Prescribed,
+        FrameStatus::Converged => false,
+        FrameStatus::NoContact => case.control != CaseControl::Prescribed,
         _ => true,
     }
 }
@@ -253,7 +253,7 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
     let failed_frames: Vec<usize> = sim
         .frames
         .iter()
-        .filter(|f| failed(&case, &f.outcome))
+        .filter(|f| failed(&case, &f.status))
         .map(|f| f.frame)
         .collect();
     let message = failed_frames.first().map(|&k| {

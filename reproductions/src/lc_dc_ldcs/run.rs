@@ -62,7 +62,7 @@ pub(crate) fn simulate(
             frame: f.frame,
             message: format!(
                 "{} after {} iterations, largest residual {:.3e} in {} ({} failed frames in all)",
-                f.outcome,
+                f.status,
                 f.iterations,
                 f.worst_residual,
                 f.worst_dof.name(),

@@ -106,11 +106,7 @@ fn series(
         moment_aa_nm: channel(sim, "moment_aa_Nm")?,
         moment_ie_nm: channel(sim, "moment_ie_Nm")?,
         ligament_n,
-        converged: sim
-            .frames
-            .iter()
-            .map(|f| f.outcome.is_converged())
-            .collect(),
+        converged: sim.frames.iter().map(|f| f.status.is_converged()).collect(),
         iterations: sim.frames.iter().map(|f| f.iterations).sum(),
     })
 }
