@@ -57,6 +57,12 @@
 //!   be evaluated; every other value of the row is NaN); `iterations`: Newton iterations;
 //!   `residual_ratio`: the largest residual over its tolerance (at most 1 when converged).
 //!
+//! Read a series by what it is with [`SimulatedTrial::series`] and a [`Series`] (its column name
+//! is [`Series::name`]), the ligaments with [`SimulatedTrial::ligament_tension`] and the
+//! coordinates with [`SimulatedTrial::coordinates`]; the output [`Trial`] is the canonical form
+//! for files ([`Trial::write_csv_atomic`]). [`trial_from_targets`] is the inverse of the input
+//! mapping.
+//!
 //! A failed frame's row holds the solver's last iterate and is marked by its `status`; it is
 //! also listed by [`SimulatedTrial::failures`] and turned into an error by
 //! [`SimulatedTrial::require_all_converged`].
@@ -125,6 +131,111 @@ pub mod channels {
     /// The output channel of the ligament called `name`: `ligament_<name>_N` (tension, N).
     pub fn ligament(name: &str) -> String {
         format!("ligament_{name}_N")
+    }
+}
+
+/// One series of the driver's output, addressed by what it is rather than by its channel
+/// name ([`Series::name`] gives the name of its column in [`SimulatedTrial::output`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Series {
+    /// A canonical kinematic (deg, mm) or load channel (N, N*m): the model's coordinates and
+    /// the contact wrench at the tibial origin.
+    Canonical(CanonicalChannel),
+    /// Centre of pressure of the whole insert, y (anterior), mm.
+    CopAp,
+    /// Centre of pressure of the whole insert, x (lateral), mm.
+    CopMl,
+    /// Medial centre of pressure, y, mm (NaN without medial contact).
+    CopMedialAp,
+    /// Medial centre of pressure, x, mm.
+    CopMedialMl,
+    /// Lateral centre of pressure, y, mm (NaN without lateral contact).
+    CopLateralAp,
+    /// Lateral centre of pressure, x, mm.
+    CopLateralMl,
+    /// Compressive axial contact force of the whole insert, `-F_z`, N.
+    ForceAxial,
+    /// Compressive axial force of the medial compartment, N.
+    ForceMedial,
+    /// Compressive axial force of the lateral compartment, N.
+    ForceLateral,
+    /// Contact area of the whole insert, mm^2.
+    Area,
+    /// Medial contact area, mm^2.
+    AreaMedial,
+    /// Lateral contact area, mm^2.
+    AreaLateral,
+    /// Peak pressure of the whole insert, MPa.
+    PeakPressure,
+    /// Medial peak pressure, MPa.
+    PeakPressureMedial,
+    /// Lateral peak pressure, MPa.
+    PeakPressureLateral,
+    /// AP tracking-spring force, N (0 where AP is not tracked).
+    SpringAp,
+    /// IE tracking-spring moment, N*m (0 where IE is not tracked).
+    SpringIe,
+    /// Frame status code ([`FrameStatus::code`]).
+    Status,
+    /// Newton iterations of the frame.
+    Iterations,
+    /// Largest residual over its tolerance (at most 1 when converged).
+    ResidualRatio,
+}
+
+impl Series {
+    /// The contact and spring series, in output order (after the twelve canonical channels,
+    /// before the ligaments).
+    pub const CONTACT: [Series; 17] = [
+        Series::CopAp,
+        Series::CopMl,
+        Series::CopMedialAp,
+        Series::CopMedialMl,
+        Series::CopLateralAp,
+        Series::CopLateralMl,
+        Series::ForceAxial,
+        Series::ForceMedial,
+        Series::ForceLateral,
+        Series::Area,
+        Series::AreaMedial,
+        Series::AreaLateral,
+        Series::PeakPressure,
+        Series::PeakPressureMedial,
+        Series::PeakPressureLateral,
+        Series::SpringAp,
+        Series::SpringIe,
+    ];
+
+    /// The solver's series, last in the output: status, iterations, residual ratio.
+    pub const SOLVER: [Series; 3] = [Series::Status, Series::Iterations, Series::ResidualRatio];
+
+    /// The name of the series' column in the output trial (and its CSV header), for example
+    /// `cop_ap_mm`.
+    pub fn name(self) -> &'static str {
+        use channels::*;
+        match self {
+            Series::Canonical(c) => c.name(),
+            Series::CopAp => COP_AP,
+            Series::CopMl => COP_ML,
+            Series::CopMedialAp => COP_MEDIAL_AP,
+            Series::CopMedialMl => COP_MEDIAL_ML,
+            Series::CopLateralAp => COP_LATERAL_AP,
+            Series::CopLateralMl => COP_LATERAL_ML,
+            Series::ForceAxial => FORCE_AXIAL,
+            Series::ForceMedial => FORCE_MEDIAL,
+            Series::ForceLateral => FORCE_LATERAL,
+            Series::Area => AREA,
+            Series::AreaMedial => AREA_MEDIAL,
+            Series::AreaLateral => AREA_LATERAL,
+            Series::PeakPressure => PEAK_PRESSURE,
+            Series::PeakPressureMedial => PEAK_PRESSURE_MEDIAL,
+            Series::PeakPressureLateral => PEAK_PRESSURE_LATERAL,
+            Series::SpringAp => SPRING_AP,
+            Series::SpringIe => SPRING_IE,
+            Series::Status => STATUS,
+            Series::Iterations => ITERATIONS,
+            Series::ResidualRatio => RESIDUAL_RATIO,
+        }
     }
 }
 
@@ -218,6 +329,33 @@ pub struct SimulatedTrial {
 }
 
 impl SimulatedTrial {
+    /// The values of `series`, one per frame (see [`Series`] for units). Empty only if the
+    /// series was removed from [`SimulatedTrial::output`] after the run.
+    pub fn series(&self, series: Series) -> &[f64] {
+        self.output.values(series.name()).unwrap_or(&[])
+    }
+
+    /// The tension of the model's ligament called `name`, N, one per frame; `None` when the
+    /// model has no such ligament.
+    pub fn ligament_tension(&self, name: &str) -> Option<&[f64]> {
+        self.output.values(&channels::ligament(name))
+    }
+
+    /// The joint coordinates the model ends at, one per frame (radians, mm; NaN after a model
+    /// error).
+    pub fn coordinates(&self) -> Vec<JointCoordinates> {
+        let cols: Vec<&[f64]> = CanonicalChannel::ALL[..6]
+            .iter()
+            .map(|c| self.series(Series::Canonical(*c)))
+            .collect();
+        (0..self.frames.len())
+            .map(|k| {
+                let v = |i: usize| cols[i].get(k).copied().unwrap_or(f64::NAN);
+                JointCoordinates::from_degrees_mm(v(0), v(1), v(2), v(3), v(4), v(5))
+            })
+            .collect()
+    }
+
     /// The frames that did not converge, in frame order.
     pub fn failures(&self) -> Vec<&FrameReport> {
         self.frames
@@ -333,7 +471,7 @@ pub fn trial_from_targets(
 /// use arthro_contact::FreglyLaw;
 /// use arthro_data::{CanonicalChannel, Trial};
 /// use arthro_geometry::{Implant, ImplantParams};
-/// use arthro_scenarios::{DriverOptions, JointModel, Preset, simulate_trial};
+/// use arthro_scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
 ///
 /// // Three frames of 1000 N at 0, 10, 20 deg flexion on a coarse ultra-congruent implant.
 /// let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
@@ -350,7 +488,7 @@ pub fn trial_from_targets(
 /// }
 /// let sim = simulate_trial(&model, &trial, &Preset::Lc, &DriverOptions::default())?
 ///     .require_all_converged()?;
-/// let axial = sim.output.values("force_axial_N").unwrap();
+/// let axial = sim.series(Series::ForceAxial);
 /// // Load control of SI: the contact carries the applied 1000 N (1e-3 N tolerance).
 /// assert!(axial.iter().all(|f| (f - 1000.0).abs() < 1e-2));
 /// # Ok::<(), Box<dyn std::error::Error>>(())
@@ -457,30 +595,9 @@ fn output_names(ligaments: &[String]) -> Vec<String> {
         .iter()
         .map(|c| c.name().to_string())
         .collect();
-    use channels::*;
-    for n in [
-        COP_AP,
-        COP_ML,
-        COP_MEDIAL_AP,
-        COP_MEDIAL_ML,
-        COP_LATERAL_AP,
-        COP_LATERAL_ML,
-        FORCE_AXIAL,
-        FORCE_MEDIAL,
-        FORCE_LATERAL,
-        AREA,
-        AREA_MEDIAL,
-        AREA_LATERAL,
-        PEAK_PRESSURE,
-        PEAK_PRESSURE_MEDIAL,
-        PEAK_PRESSURE_LATERAL,
-        SPRING_AP,
-        SPRING_IE,
-    ] {
-        names.push(n.to_string());
-    }
+    names.extend(Series::CONTACT.iter().map(|s| s.name().to_string()));
     names.extend(ligaments.iter().map(|l| channels::ligament(l)));
-    names.extend([STATUS, ITERATIONS, RESIDUAL_RATIO].map(String::from));
+    names.extend(Series::SOLVER.iter().map(|s| s.name().to_string()));
     names
 }
 

@@ -300,6 +300,40 @@ fn channel_mapping_follows_the_conventions() {
         [30f64.to_radians(), (-2f64).to_radians(), 4f64.to_radians()]
     );
     assert_eq!([q.ml, q.ap, q.si], [1.0, -3.0, 20.0]);
+    // The inverse mapping gives the trial's values back bit for bit (deg -> rad -> deg aside,
+    // exact for these values), and the whole trial round-trips through it.
+    let back = trial_from_targets(t.time_s().to_vec(), &frame_targets(&t).unwrap()).unwrap();
+    for c in C::ALL {
+        let (a, b) = (t.canonical(c).unwrap(), back.canonical(c).unwrap());
+        assert!(
+            (a[0] - b[0]).abs() <= 1e-12 * a[0].abs(),
+            "{c:?}: {a:?} vs {b:?}"
+        );
+    }
+}
+
+#[test]
+fn every_series_names_one_output_column_in_the_documented_order() {
+    let sim = run(&loads_trial(), Preset::Lc, &DriverOptions::default());
+    let names: Vec<&str> = sim.output.channels().iter().map(|c| c.name()).collect();
+    let expected: Vec<&str> = C::ALL
+        .iter()
+        .map(|c| Series::Canonical(*c).name())
+        .chain(Series::CONTACT.iter().map(|s| s.name()))
+        .chain(Series::SOLVER.iter().map(|s| s.name()))
+        .collect();
+    assert_eq!(names, expected);
+    assert_eq!(
+        sim.series(Series::CopAp),
+        sim.output.values("cop_ap_mm").unwrap()
+    );
+    assert_eq!(sim.series(Series::Status).len(), sim.frames.len());
+    let q = sim.coordinates();
+    assert_eq!(
+        q[0].to_degrees_mm()[0],
+        sim.series(Series::Canonical(C::Fe))[0]
+    );
+    assert!(sim.ligament_tension("MCL").is_none());
 }
 
 fn bits(t: &Trial) -> Vec<Vec<u64>> {

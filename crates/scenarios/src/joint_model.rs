@@ -171,7 +171,8 @@ mod tests {
     fn a_refused_contact_setting_keeps_the_contact_error_as_its_source() {
         let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(3.0))
             .expect("coarse preset builds");
-        let model = JointModel::from_implant(&implant, LinearLaw::new(463.0, 0.46).unwrap()).unwrap();
+        let model =
+            JointModel::from_implant(&implant, LinearLaw::new(463.0, 0.46).unwrap()).unwrap();
         let bad = ContactOptions {
             window: -1.0,
             ..ContactOptions::default()

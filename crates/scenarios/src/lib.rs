@@ -52,8 +52,8 @@ pub mod spring;
 pub use contact_model::ContactJointModel;
 pub use control::{Control, FrameTargets, Preset, Scenario, Wrench};
 pub use driver::{
-    DriverOptions, FrameReport, Progress, ScenarioBuilder, SimulatedTrial, TrialJob, frame_targets,
-    simulate_batch, simulate_trial, solve_frame_with_restarts, trial_from_targets,
+    DriverOptions, FrameReport, Progress, ScenarioBuilder, Series, SimulatedTrial, TrialJob,
+    frame_targets, simulate_batch, simulate_trial, solve_frame_with_restarts, trial_from_targets,
 };
 pub use error::ScenarioError;
 pub use joint_model::{JointForces, JointModel, NamedLigament};

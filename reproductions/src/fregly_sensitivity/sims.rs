@@ -4,10 +4,9 @@
 use arthro::contact::FreglyLaw;
 use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::{Dof, JointCoordinates};
-use arthro::scenarios::driver::channels;
 use arthro::scenarios::{
     Control, DriverOptions, FrameStatus, FrameTargets, JointModel, Scenario, ScenarioBuilder,
-    ScenarioError, SimulatedTrial, TrialJob, Wrench, simulate_batch,
+    ScenarioError, Series, SimulatedTrial, TrialJob, Wrench, simulate_batch,
 };
 
 use crate::Error;
@@ -229,11 +228,8 @@ fn failed(case: &Case, outcome: &FrameStatus) -> bool {
     }
 }
 
-fn channel(sim: &SimulatedTrial, name: &str) -> Vec<f64> {
-    sim.output
-        .values(name)
-        .map(<[f64]>::to_vec)
-        .unwrap_or_else(|| vec![f64::NAN; sim.frames.len()])
+fn channel(sim: &SimulatedTrial, series: Series) -> Vec<f64> {
+    sim.series(series).to_vec()
 }
 
 fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
@@ -270,16 +266,16 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
     }
     let contact = Contact {
         force: [
-            channel(&sim, channels::FORCE_MEDIAL),
-            channel(&sim, channels::FORCE_LATERAL),
+            channel(&sim, Series::ForceMedial),
+            channel(&sim, Series::ForceLateral),
         ],
         pressure: [
-            channel(&sim, channels::PEAK_PRESSURE_MEDIAL),
-            channel(&sim, channels::PEAK_PRESSURE_LATERAL),
+            channel(&sim, Series::PeakPressureMedial),
+            channel(&sim, Series::PeakPressureLateral),
         ],
         area: [
-            channel(&sim, channels::AREA_MEDIAL),
-            channel(&sim, channels::AREA_LATERAL),
+            channel(&sim, Series::AreaMedial),
+            channel(&sim, Series::AreaLateral),
         ],
         valid,
     };
@@ -331,18 +327,10 @@ pub(crate) fn run_batch(
 /// coordinates (a model error) takes the previous frame's, or the next finite one's at the
 /// start; such a frame is a failure of the run and is left out of every table.
 pub(crate) fn coordinates_of(sim: &SimulatedTrial) -> Result<Vec<JointCoordinates>, Error> {
-    let cols: Vec<Vec<f64>> = CanonicalChannel::ALL[..6]
-        .iter()
-        .map(|c| channel(sim, c.name()))
-        .collect();
-    let n = sim.frames.len();
-    let mut out: Vec<Option<JointCoordinates>> = (0..n)
-        .map(|k| {
-            let v: Vec<f64> = cols.iter().map(|c| c[k]).collect();
-            v.iter()
-                .all(|x| x.is_finite())
-                .then(|| JointCoordinates::from_degrees_mm(v[0], v[1], v[2], v[3], v[4], v[5]))
-        })
+    let mut out: Vec<Option<JointCoordinates>> = sim
+        .coordinates()
+        .into_iter()
+        .map(|q| q.to_array().iter().all(|x| x.is_finite()).then_some(q))
         .collect();
     let first = out.iter().flatten().next().copied().ok_or_else(|| {
         Error::Input("the nominal simulation has no frame with finite coordinates".into())

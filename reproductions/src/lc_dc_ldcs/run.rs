@@ -3,7 +3,7 @@
 
 use arthro::contact::FreglyLaw;
 use arthro::data::{CanonicalChannel, Trial};
-use arthro::scenarios::{DriverOptions, JointModel, Preset, SimulatedTrial, simulate_trial};
+use arthro::scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
 
 use crate::study::solver_options;
 
@@ -29,16 +29,6 @@ pub(crate) struct Simulated {
 pub(crate) struct Failure {
     pub frame: usize,
     pub message: String,
-}
-
-fn series(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, Failure> {
-    sim.output
-        .values(name)
-        .map(<[f64]>::to_vec)
-        .ok_or_else(|| Failure {
-            frame: 0,
-            message: format!("the driver's output has no `{name}` channel"),
-        })
 }
 
 /// Runs `preset` over `trial` (right knee, filtered). A simulation with any frame that did
@@ -70,16 +60,17 @@ pub(crate) fn simulate(
             ),
         });
     }
+    let series = |s: Series| sim.series(s).to_vec();
     let channels = CanonicalChannel::ALL
         .iter()
-        .map(|c| series(&sim, c.name()))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|c| series(Series::Canonical(*c)))
+        .collect();
     Ok(Simulated {
         frames: sim.frames.len(),
         iterations: sim.frames.iter().map(|f| f.iterations).sum(),
-        cop_ap_mm: series(&sim, "cop_ap_mm")?,
-        spring_ap_n: series(&sim, "spring_ap_N")?,
-        spring_ie_nm: series(&sim, "spring_ie_Nm")?,
+        cop_ap_mm: series(Series::CopAp),
+        spring_ap_n: series(Series::SpringAp),
+        spring_ie_nm: series(Series::SpringIe),
         channels,
     })
 }

@@ -4,9 +4,11 @@
 use std::time::Instant;
 
 use arthro::contact::FreglyLaw;
+use arthro::data::CanonicalChannel;
 use arthro::geometry::JointCoordinates;
 use arthro::scenarios::{
-    DriverOptions, JointModel, ScenarioBuilder, SimulatedTrial, TrialJob, simulate_batch,
+    DriverOptions, JointModel, ScenarioBuilder, Series as Out, SimulatedTrial, TrialJob,
+    simulate_batch,
 };
 
 use super::ligaments::Bundle;
@@ -54,30 +56,14 @@ pub(crate) struct Batch {
     pub iterations: usize,
 }
 
-fn channel(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, String> {
-    sim.output
-        .values(name)
-        .map(<[f64]>::to_vec)
-        .ok_or_else(|| format!("the driver's output has no `{name}` channel"))
-}
-
 /// The femoral origin's `y` in the bone frame at every frame: the origin `p` of the pose of the
 /// output coordinates (component frame), rotated by `R_BC(s)`.
-fn ap_in_bone(sim: &SimulatedTrial, slope: &SlopeTransform) -> Result<Vec<f64>, String> {
-    let names = ["fe_deg", "aa_deg", "ie_deg", "ml_mm", "ap_mm", "si_mm"];
-    let cols: Vec<Vec<f64>> = names
-        .iter()
-        .map(|n| channel(sim, n))
-        .collect::<Result<_, _>>()?;
+fn ap_in_bone(sim: &SimulatedTrial, slope: &SlopeTransform) -> Vec<f64> {
     let r = slope.bone_from_component();
-    Ok((0..sim.output.len())
-        .map(|k| {
-            let q = JointCoordinates::from_degrees_mm(
-                cols[0][k], cols[1][k], cols[2][k], cols[3][k], cols[4][k], cols[5][k],
-            );
-            (r * q.to_pose().translation.vector).y
-        })
-        .collect())
+    sim.coordinates()
+        .iter()
+        .map(|q| (r * q.to_pose().translation.vector).y)
+        .collect()
 }
 
 fn series(
@@ -87,24 +73,27 @@ fn series(
 ) -> Result<Series, String> {
     let mut ligament_n = vec![vec![0.0; sim.output.len()]; super::LIGAMENTS.len()];
     for b in bundles {
-        let f = channel(sim, &arthro::scenarios::driver::channels::ligament(&b.name))?;
+        let f = sim
+            .ligament_tension(&b.name)
+            .ok_or_else(|| format!("the model has no ligament `{}`", b.name))?;
         if let Some(i) = super::LIGAMENTS.iter().position(|l| *l == b.ligament) {
             for (acc, v) in ligament_n[i].iter_mut().zip(f) {
                 *acc += v;
             }
         }
     }
+    let out = |s: Out| sim.series(s).to_vec();
     Ok(Series {
-        ap_mm: channel(sim, "ap_mm")?,
-        ap_bone_mm: ap_in_bone(sim, slope)?,
-        ie_deg: channel(sim, "ie_deg")?,
-        cop_medial_ap_mm: channel(sim, "cop_medial_ap_mm")?,
-        cop_lateral_ap_mm: channel(sim, "cop_lateral_ap_mm")?,
-        force_ap_n: channel(sim, "force_ap_N")?,
-        force_si_n: channel(sim, "force_si_N")?,
-        moment_fe_nm: channel(sim, "moment_fe_Nm")?,
-        moment_aa_nm: channel(sim, "moment_aa_Nm")?,
-        moment_ie_nm: channel(sim, "moment_ie_Nm")?,
+        ap_mm: out(Out::Canonical(CanonicalChannel::Ap)),
+        ap_bone_mm: ap_in_bone(sim, slope),
+        ie_deg: out(Out::Canonical(CanonicalChannel::Ie)),
+        cop_medial_ap_mm: out(Out::CopMedialAp),
+        cop_lateral_ap_mm: out(Out::CopLateralAp),
+        force_ap_n: out(Out::Canonical(CanonicalChannel::ForceAp)),
+        force_si_n: out(Out::Canonical(CanonicalChannel::ForceSi)),
+        moment_fe_nm: out(Out::Canonical(CanonicalChannel::MomentFe)),
+        moment_aa_nm: out(Out::Canonical(CanonicalChannel::MomentAa)),
+        moment_ie_nm: out(Out::Canonical(CanonicalChannel::MomentIe)),
         ligament_n,
         converged: sim.frames.iter().map(|f| f.status.is_converged()).collect(),
         iterations: sim.frames.iter().map(|f| f.iterations).sum(),
