@@ -12,11 +12,45 @@
 //! | [`contact`] | `arthro-contact` | elastic-foundation contact |
 //! | [`scenarios`] | `arthro-scenarios` | per-DOF control, springs, ligaments, the solver |
 //!
-//! ```
-//! use arthro::geometry::JointCoordinates;
+//! ## The whole path
 //!
-//! let q = JointCoordinates::from_degrees_mm(10.0, 0.0, 0.0, 0.0, -8.0, 20.0);
-//! assert!((q.to_pose().translation.vector.z - 20.0).abs() < 1e-9);
+//! A parametric implant preset, its elastic-foundation contact model, a load-controlled
+//! scenario, a short trial and one metric. Units inside are mm, N, N*mm and radians; a trial's
+//! channels are in degrees, mm, N and N*m (`docs/conventions.md`).
+//!
+//! ```
+//! use arthro::contact::{ContactModel, FreglyLaw};
+//! use arthro::data::{CanonicalChannel, Trial};
+//! use arthro::geometry::{Implant, ImplantParams};
+//! use arthro::scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
+//!
+//! // 1. The ultra-congruent preset, meshed coarsely (2 mm elements) for a quick run.
+//! let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
+//! // 2. Its contact: insert layer, femoral surface and the Fregly et al. (2008) law.
+//! let contact = ContactModel::from_implant(&implant, FreglyLaw::default())?;
+//! let model = JointModel::new(contact);
+//! // 3. A short trial: 1000 N of compression while the knee flexes 0 -> 20 deg.
+//! let time_s = vec![0.0, 0.05, 0.1, 0.15, 0.2];
+//! let mut trial = Trial::new(time_s.clone())?;
+//! for c in CanonicalChannel::ALL {
+//!     let values = match c {
+//!         CanonicalChannel::Fe => time_s.iter().map(|t| 100.0 * t).collect(),
+//!         CanonicalChannel::Si => vec![37.2; 5], // where the solve starts: just above contact
+//!         CanonicalChannel::ForceSi => vec![-1000.0; 5],
+//!         _ => vec![0.0; 5],
+//!     };
+//!     trial = trial.with_canonical(c, values)?;
+//! }
+//! // 4. The LDCS paper's load control: flexion prescribed, the other five DOFs under the loads.
+//! let sim = simulate_trial(&model, &trial, &Preset::Lc, &DriverOptions::default())?
+//!     .require_all_converged()?;
+//! // 5. One metric: the contact force against the applied load (RMSE, N).
+//! let applied = vec![1000.0; 5];
+//! let error = arthro::metrics::rmse(sim.series(Series::ForceAxial), &applied)?;
+//! assert!(error < 1e-2, "{error} N");
+//! // The output is a canonical trial for files: sim.output.write_csv_atomic("out.csv").
+//! assert_eq!(sim.series(Series::CopAp).len(), 5);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 #![deny(missing_docs)]
 
