@@ -8,6 +8,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use crate::Error;
+use std::path::PathBuf;
 
 /// The studies' solver settings: residual tolerances 1e-2 N and 1 N*mm per radian (three orders
 /// of magnitude below the load errors of the trials, tens of N), 200 iterations per attempt.
@@ -61,4 +62,43 @@ pub fn titled_canvas<'a>(
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     root.titled(title, ("sans-serif", 20))
         .map_err(|x| e(x.to_string()))
+}
+
+/// Writes `text` to `out/name` atomically (arthro-data's [`arthro::data::write_text_atomic`]),
+/// the one way the studies write their tables and reports. An existing `out/name` that is not
+/// a regular file (a directory, a symbolic link, a device) is refused rather than replaced.
+///
+/// # Errors
+/// [`Error::Io`] for a refused or unwritable path.
+pub fn write_file(out: &Path, name: &str, text: &str) -> Result<PathBuf, Error> {
+    let path = out.join(name);
+    if let Ok(meta) = std::fs::symlink_metadata(&path)
+        && !meta.file_type().is_file()
+    {
+        return Err(Error::io(
+            &path,
+            std::io::Error::new(
+                std::io::ErrorKind::AlreadyExists,
+                "exists and is not a regular file; not replacing it",
+            ),
+        ));
+    }
+    arthro::data::write_text_atomic(&path, text)?;
+    Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn write_file_writes_atomically_and_refuses_a_path_that_is_not_a_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = write_file(dir.path(), "t.csv", "a,b\n").unwrap();
+        assert_eq!(std::fs::read_to_string(&p).unwrap(), "a,b\n");
+        std::fs::create_dir(dir.path().join("d.csv")).unwrap();
+        let e = write_file(dir.path(), "d.csv", "x").unwrap_err();
+        assert!(e.to_string().contains("d.csv"), "{e}");
+        assert!(dir.path().join("d.csv").is_dir());
+    }
 }

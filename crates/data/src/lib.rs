@@ -53,6 +53,7 @@ pub mod resample;
 pub mod table;
 pub mod trial;
 
+pub use atomic::write_text_atomic;
 pub use cams_knee::{CamsKneeLayout, CamsKneeOptions, read_cams_knee};
 pub use error::DataError;
 pub use opensim::{StorageFormat, StorageHeader, read_storage, write_storage};

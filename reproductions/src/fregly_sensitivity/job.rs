@@ -214,9 +214,7 @@ impl Job {
         let simulations = 1 + runs.len();
         let wall_seconds = started.elapsed().as_secs_f64();
         let report = render(&computed, &summary, &failures, &batches, wall_seconds);
-        let path = self.out.join("report.md");
-        std::fs::write(&path, report).map_err(|e| Error::io(&path, e))?;
-        files.push(path);
+        files.push(crate::study::write_file(&self.out, "report.md", &report)?);
         Ok(Outcome {
             simulations,
             failures,

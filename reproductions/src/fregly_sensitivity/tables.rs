@@ -215,11 +215,7 @@ pub(crate) fn compute(nominal: &Contact, runs: &[Run]) -> Tables {
     }
 }
 
-fn write_file(out: &Path, name: &str, text: &str) -> Result<PathBuf, Error> {
-    let path = out.join(name);
-    std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
-    Ok(path)
-}
+use crate::study::write_file;
 
 fn number(v: f64) -> String {
     if v.is_finite() {

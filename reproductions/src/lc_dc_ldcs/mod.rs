@@ -287,9 +287,7 @@ pub fn run_study(
     let mut files = tables::write(&computed, out)?;
     files.extend(figures::draw(&computed, out)?);
     let report = report::render(&computed, &main, implant, options, &all_failures);
-    let path = out.join("report.md");
-    std::fs::write(&path, report).map_err(|e| Error::io(&path, e))?;
-    files.push(path);
+    files.push(crate::study::write_file(out, "report.md", &report)?);
     Ok(Outcome {
         simulations,
         failures: all_failures,

@@ -293,11 +293,7 @@ pub(crate) fn unit(c: CanonicalChannel) -> &'static str {
     c.unit()
 }
 
-fn write_file(out: &Path, name: &str, text: &str) -> Result<PathBuf, Error> {
-    let path = out.join(name);
-    std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
-    Ok(path)
-}
+use crate::study::write_file;
 
 fn rmse_table(r: &[[f64; 3]; 12]) -> String {
     let mut s = String::from("component,unit,LC,DC,LDCS\n");

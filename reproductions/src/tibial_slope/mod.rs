@@ -146,9 +146,7 @@ pub fn run_study(
     let mut files = tables::write_tables(&computed, out)?;
     files.extend(figures::draw(&batch, &computed, out)?);
     let text = report::render(&batch, &computed, &bundles, implant, inputs, options);
-    let path = out.join("report.md");
-    std::fs::write(&path, text).map_err(|e| Error::io(&path, e))?;
-    files.push(path);
+    files.push(crate::study::write_file(out, "report.md", &text)?);
     Ok(Outcome {
         simulations: inputs.len() * options.slopes_deg.len(),
         failures: batch.failures.clone(),

@@ -244,8 +244,13 @@ pub(crate) fn compute(batch: &Batch) -> Computed {
 }
 
 fn write(path: &Path, text: &str) -> Result<PathBuf, Error> {
-    std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
-    Ok(path.to_path_buf())
+    let (dir, name) = (
+        path.parent().unwrap_or(Path::new(".")),
+        path.file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default(),
+    );
+    crate::study::write_file(dir, name, text)
 }
 
 /// Writes `sweep.csv`, `spearman.csv` and `bone_frame.csv` (the femoral AP position in the
