@@ -1,4 +1,5 @@
-//! What every study shares: the solver settings, the progress bar and the figures' canvas.
+//! What every study shares: the solver settings, the progress bar, the figures' canvas, the
+//! verdict of a claim and the one atomic file writer.
 
 use arthro::scenarios::SolverOptions;
 use std::path::Path;
@@ -62,6 +63,11 @@ pub fn titled_canvas<'a>(
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     root.titled(title, ("sans-serif", 20))
         .map_err(|x| e(x.to_string()))
+}
+
+/// The word for a claim checked against our numbers: `holds` or `does not hold`.
+pub fn verdict(holds: bool) -> &'static str {
+    if holds { "holds" } else { "does not hold" }
 }
 
 /// Writes `text` to `out/name` atomically (arthro-data's [`arthro::data::write_text_atomic`]),

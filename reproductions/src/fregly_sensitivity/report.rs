@@ -120,9 +120,7 @@ fn row<'a>(t: &'a Tables, table: usize, case: &str) -> Option<&'a [f64; 3]> {
         .and_then(|r| r.values.as_ref())
 }
 
-fn verdict(holds: bool) -> &'static str {
-    if holds { "holds" } else { "does not hold" }
-}
+use crate::study::verdict;
 
 /// Claim rows: (claim, paper, ours, verdict).
 fn conclusions(t: &Tables) -> Vec<[String; 4]> {

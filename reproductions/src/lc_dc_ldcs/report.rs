@@ -17,9 +17,7 @@ fn row(c: C) -> usize {
     COMPONENTS.iter().position(|x| *x == c).unwrap_or_default()
 }
 
-fn verdict(holds: bool) -> &'static str {
-    if holds { "holds" } else { "does not hold" }
-}
+use crate::study::verdict;
 
 /// Largest per-trial maximum error of `scenario` over the components of `unit`.
 fn worst_max(c: &Computed, scenario: usize, unit: &str) -> (f64, &'static str) {
