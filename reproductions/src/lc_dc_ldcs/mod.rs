@@ -19,8 +19,9 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Instant;
 
-use arthro::scenarios::Preset;
-use rayon::prelude::*;
+use arthro::contact::FreglyLaw;
+use arthro::scenarios::driver::trial_name;
+use arthro::scenarios::{Preset, Progress, TrialJob, simulate_batch};
 
 use crate::Error;
 use crate::implant::LoadedImplant;
@@ -179,18 +180,24 @@ pub(crate) fn simulate_all(
     let jobs: Vec<(usize, usize)> = (0..filtered.len())
         .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
         .collect();
-    let bar = crate::study::progress_bar(jobs.len(), what, options.progress);
-    let start = Instant::now();
-    let done: Vec<(Result<run::Simulated, run::Failure>, f64)> = jobs
-        .par_iter()
-        .map(|&(t, s)| {
-            let t0 = Instant::now();
-            let r = run::simulate(&model, SCENARIOS[s], &filtered[t].measured);
-            bar.inc(1);
-            (r, t0.elapsed().as_secs_f64())
+    let batch: Vec<TrialJob<'_, FreglyLaw>> = jobs
+        .iter()
+        .map(|&(t, s)| TrialJob {
+            name: trial_name(&filtered[t].measured),
+            model: &model,
+            trial: &filtered[t].measured,
+            scenario: &SCENARIOS[s],
         })
         .collect();
-    bar.finish_and_clear();
+    let clock = JobClock::new(jobs.len(), what, options.progress);
+    let start = Instant::now();
+    let outputs = simulate_batch(&batch, &run::driver_options(), &clock);
+    clock.bar.finish_and_clear();
+    let done: Vec<(Result<run::Simulated, run::Failure>, f64)> = outputs
+        .into_iter()
+        .zip(clock.seconds())
+        .map(|(r, secs)| (run::reduce(r), secs))
+        .collect();
     let wall_seconds = start.elapsed().as_secs_f64();
     let mut timing: Vec<ScenarioTiming> = SCENARIOS
         .iter()
@@ -216,6 +223,51 @@ pub(crate) fn simulate_all(
         timing,
         wall_seconds,
     })
+}
+
+/// The batch's progress bar and the time each simulation took (seconds from its start to its
+/// end on its worker thread: the CPU time of a serial simulation).
+struct JobClock {
+    bar: indicatif::ProgressBar,
+    started: Vec<std::sync::Mutex<Option<Instant>>>,
+    seconds: Vec<std::sync::Mutex<f64>>,
+}
+
+impl JobClock {
+    fn new(len: usize, what: &str, progress: bool) -> Self {
+        Self {
+            bar: crate::study::progress_bar(len, what, progress),
+            started: (0..len).map(|_| std::sync::Mutex::new(None)).collect(),
+            seconds: (0..len).map(|_| std::sync::Mutex::new(0.0)).collect(),
+        }
+    }
+
+    fn seconds(&self) -> Vec<f64> {
+        self.seconds
+            .iter()
+            .map(|s| *s.lock().unwrap_or_else(std::sync::PoisonError::into_inner))
+            .collect()
+    }
+}
+
+impl Progress for JobClock {
+    fn job_started(&self, job: usize) {
+        if let Some(s) = self.started.get(job) {
+            *s.lock().unwrap_or_else(std::sync::PoisonError::into_inner) = Some(Instant::now());
+        }
+    }
+
+    fn job_done(&self, job: usize) {
+        let t0 = self
+            .started
+            .get(job)
+            .and_then(|s| *s.lock().unwrap_or_else(std::sync::PoisonError::into_inner));
+        if let (Some(t0), Some(s)) = (t0, self.seconds.get(job)) {
+            *s.lock().unwrap_or_else(std::sync::PoisonError::into_inner) =
+                t0.elapsed().as_secs_f64();
+        }
+        self.bar.inc(1);
+    }
 }
 
 fn has_complete(batch: &Batch) -> bool {

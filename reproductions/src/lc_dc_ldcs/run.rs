@@ -1,9 +1,8 @@
 //! One simulation: a filtered trial under one preset, through arthro-scenarios' trial driver
-//! ([`simulate_trial`]), reduced to the series the study uses.
+//! (its batch runner), reduced to the series the study uses.
 
-use arthro::contact::FreglyLaw;
-use arthro::data::{CanonicalChannel, Trial};
-use arthro::scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
+use arthro::data::CanonicalChannel;
+use arthro::scenarios::{DriverOptions, ScenarioError, Series, SimulatedTrial};
 
 use crate::study::solver_options;
 
@@ -31,18 +30,19 @@ pub(crate) struct Failure {
     pub message: String,
 }
 
-/// Runs `preset` over `trial` (right knee, filtered). A simulation with any frame that did
-/// not converge is a [`Failure`] naming the first such frame.
-pub(crate) fn simulate(
-    model: &JointModel<FreglyLaw>,
-    preset: Preset,
-    trial: &Trial,
-) -> Result<Simulated, Failure> {
-    let options = DriverOptions {
+/// The driver's settings of every simulation of the study.
+pub(crate) fn driver_options() -> DriverOptions {
+    DriverOptions {
         solver: solver_options(),
         start: None,
-    };
-    let sim = simulate_trial(model, trial, &preset, &options).map_err(|e| Failure {
+    }
+}
+
+/// One simulation of a preset over a trial (right knee, filtered), from arthro-scenarios'
+/// batch runner, reduced to the study's series. A simulation with any frame that did not
+/// converge is a [`Failure`] naming the first such frame.
+pub(crate) fn reduce(result: Result<SimulatedTrial, ScenarioError>) -> Result<Simulated, Failure> {
+    let sim = result.map_err(|e| Failure {
         frame: 0,
         message: e.to_string(),
     })?;

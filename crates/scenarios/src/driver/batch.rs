@@ -22,24 +22,29 @@ pub struct TrialJob<'a, L> {
     pub scenario: &'a dyn ScenarioBuilder,
 }
 
-/// Told of a batch's progress: [`Progress::job_done`] is called once per finished job, from
-/// the worker thread that ran it (in any order). The library itself prints nothing; a
-/// terminal progress bar lives in the application (the CLI and the reproductions wrap
-/// indicatif's bar in this trait).
+/// Told of a batch's progress: [`Progress::job_started`] and [`Progress::job_done`] are called
+/// with the job's index in the batch, from the worker thread that runs it (jobs run in any
+/// order). The library itself prints nothing; a terminal progress bar lives in the application
+/// (the reproductions wrap indicatif's bar in this trait), which may also time each job.
 ///
 /// Implemented by closures `Fn()` (called once per finished job) and by `()` (ignores
 /// progress).
 pub trait Progress: Sync {
-    /// One more job of the batch has finished.
-    fn job_done(&self);
+    /// Job `job` (0-based index into the batch) is about to start. Does nothing by default.
+    fn job_started(&self, job: usize) {
+        let _ = job;
+    }
+
+    /// Job `job` (0-based index into the batch) has finished.
+    fn job_done(&self, job: usize);
 }
 
 impl Progress for () {
-    fn job_done(&self) {}
+    fn job_done(&self, _job: usize) {}
 }
 
 impl<F: Fn() + Sync> Progress for F {
-    fn job_done(&self) {
+    fn job_done(&self, _job: usize) {
         self()
     }
 }
@@ -83,7 +88,9 @@ pub fn simulate_batch<L: PressureLaw, P: Progress + ?Sized>(
     progress: &P,
 ) -> Vec<Result<SimulatedTrial, ScenarioError>> {
     jobs.par_iter()
-        .map(|job| {
+        .enumerate()
+        .map(|(i, job)| {
+            progress.job_started(i);
             let result = run(
                 job.name.clone(),
                 job.model,
@@ -91,7 +98,7 @@ pub fn simulate_batch<L: PressureLaw, P: Progress + ?Sized>(
                 job.scenario,
                 options,
             );
-            progress.job_done();
+            progress.job_done(i);
             result
         })
         .collect()
