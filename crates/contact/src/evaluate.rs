@@ -24,7 +24,7 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Implant, Pose};
+use arthro_geometry::{Implant, Pose, Wrench};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 
@@ -163,10 +163,9 @@ pub struct ElementFailure {
 /// The result of one contact evaluation (tibial frame; mm, N, N*mm, MPa).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactResult {
-    /// Force of the femur on the tibial component (N).
-    pub force: Vector3<f64>,
-    /// Moment of that force about the tibial origin (N*mm).
-    pub moment: Vector3<f64>,
+    /// The resultant of the femur on the tibial component: force (N) and its moment about the
+    /// tibial origin (N*mm), tibial frame.
+    pub wrench: Wrench,
     /// The whole insert: force, CoP, area, peak pressure, active elements.
     pub total: CompartmentResult,
     /// The medial compartment.
@@ -200,8 +199,22 @@ pub(crate) struct ElementState {
     pub law: LawPoint,
     /// Unit normal of the femoral triangle hit, tibial frame (for the derivative).
     pub hit_normal: Vector3<f64>,
-    /// 0: no contact, 1: in contact, 2: law failed, 3: overlap deeper than the window.
-    pub status: u8,
+    /// Whether the element is in contact.
+    pub status: ElementStatus,
+}
+
+/// Whether an element is in contact ([`ElementState::status`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum ElementStatus {
+    /// Out of contact (or no pressure): contributes nothing.
+    Free,
+    /// In contact with a positive pressure.
+    InContact,
+    /// The pressure law failed (left out of the sums, reported as a failure).
+    LawFailed,
+    /// Inside the femur deeper than the search window: the pass fails with
+    /// [`ContactError::DeepOverlap`] rather than reading it as no contact.
+    DeepOverlap,
 }
 
 impl ElementState {
@@ -213,7 +226,7 @@ impl ElementState {
             energy: 0.0,
         },
         hit_normal: Vector3::new(0.0, 0.0, 0.0),
-        status: 0,
+        status: ElementStatus::Free,
     };
 }
 
@@ -245,7 +258,7 @@ impl ElementState {
 /// let mut cache = model.new_cache();
 /// let pose = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.0, 0.0, -0.1).to_pose();
 /// let r = model.evaluate(&pose, &mut cache).unwrap();
-/// assert!(r.total.axial_force() > 0.0 && r.force.z < 0.0);
+/// assert!(r.total.axial_force() > 0.0 && r.wrench.force.z < 0.0);
 /// ```
 #[derive(Debug, Clone)]
 pub struct ContactModel<L> {
@@ -393,7 +406,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let deep = states
             .iter()
             .enumerate()
-            .filter(|(_, s)| s.status == 3)
+            .filter(|(_, s)| s.status == ElementStatus::DeepOverlap)
             .fold((0, None::<(usize, f64)>), |(count, worst), (i, s)| {
                 let worst = match worst {
                     Some((_, d)) if d >= s.depth => worst,
@@ -447,7 +460,7 @@ impl<L: PressureLaw> ContactModel<L> {
                     *memory = CacheEntry::EMPTY;
                     return ElementState {
                         depth,
-                        status: 3,
+                        status: ElementStatus::DeepOverlap,
                         ..ElementState::NONE
                     };
                 }
@@ -477,12 +490,16 @@ impl<L: PressureLaw> ContactModel<L> {
                 depth,
                 law,
                 hit_normal,
-                status: if law.pressure > 0.0 { 1 } else { 0 },
+                status: if law.pressure > 0.0 {
+                    ElementStatus::InContact
+                } else {
+                    ElementStatus::Free
+                },
             },
             Err(_) => ElementState {
                 depth,
                 hit_normal,
-                status: 2,
+                status: ElementStatus::LawFailed,
                 ..ElementState::NONE
             },
         }
@@ -500,7 +517,7 @@ impl<L: PressureLaw> ContactModel<L> {
             pressure.push(s.law.pressure);
             depth.push(s.depth);
             match s.status {
-                1 => {
+                ElementStatus::InContact => {
                     let c = self.layer.centroids[i];
                     let a = self.layer.areas[i];
                     let pa = s.law.pressure * a;
@@ -509,7 +526,7 @@ impl<L: PressureLaw> ContactModel<L> {
                     energy += a * s.law.energy;
                     acc[self.layer.lateral[i] as usize].add(f, pa, c, a, s.law.pressure);
                 }
-                2 => {
+                ElementStatus::LawFailed => {
                     let thickness = self.layer.thickness[i];
                     let error = self.law.evaluate(s.depth, thickness).err().unwrap_or(
                         ContactError::Overclosed {
@@ -519,15 +536,14 @@ impl<L: PressureLaw> ContactModel<L> {
                     );
                     failures.push(ElementFailure { element: i, error });
                 }
-                _ => {}
+                ElementStatus::Free | ElementStatus::DeepOverlap => {}
             }
         }
         let [medial, lateral] = acc;
         let mut total = medial;
         total.merge(&lateral);
         ContactResult {
-            force: total.force,
-            moment,
+            wrench: Wrench::new(total.force, moment),
             total: total.finish(),
             medial: medial.finish(),
             lateral: lateral.finish(),

@@ -59,6 +59,7 @@ pub mod stats;
 pub mod stl;
 pub mod topology;
 pub mod weld;
+pub mod wrench;
 
 pub use error::GeometryError;
 pub use implant::{Compartment, Implant, ImplantParams, Preset};
@@ -71,3 +72,4 @@ pub use stl::{
     DefectPolicy, KNEE_EXTENT_RANGE_MM, LengthUnit, StlFormat, StlOptions, StlReport,
     check_knee_size, read_stl, write_stl,
 };
+pub use wrench::{JacobianDerivative, Wrench};

@@ -93,6 +93,11 @@ proptest! {
     ) {
         let (p1, p2) = (V3::new(p1.x, p1.y, z), V3::new(p2.x, p2.y, z));
         prop_assume!(offset(&V3::new(p1.x, p1.y, 0.0), &V3::new(p2.x, p2.y, 0.0)) > 0.01);
+        // Dropping z can bring an end point next to the surface, where the tangent length
+        // sqrt(rho^2 - R^2) has an unbounded third derivative and the central difference's
+        // error h^2 L'''/6 exceeds the bound (an end 3e-5 m off the surface: about 3e-3). Keep
+        // both ends at least 1 cm off the surface, as the sphere's are by construction.
+        prop_assume!(p1.xy().norm() > 0.04 && p2.xy().norm() > 0.04);
         let tangency = [CylinderTangency::SingleWrap, CylinderTangency::Iterated][t];
         let cylinder = WrapCylinder::new(0.03, 0.2).unwrap();
         let result = cylinder.wrap_line(&p1, &p2, Quadrant::All, tangency);

@@ -162,7 +162,7 @@ fn dc_then_lc_with_the_produced_loads_reproduces_the_kinematics() {
         let q = dc_targets[k].coordinates;
         let w = dc_targets[k].loads;
         let response = crate::solver::JointForceModel::evaluate(&mut forces, &q).unwrap();
-        let dw = w.generalized_force_derivative(&q);
+        let dw = w.generalized_force_derivative(&q.jacobian_derivative());
         let kmat = nalgebra::DMatrix::from_fn(5, 5, |a, b| {
             let (i, j) = (unknowns[a].index(), unknowns[b].index());
             let applied = if unknowns[a] == Dof::Ml {
@@ -228,7 +228,7 @@ fn an_impossible_frame_is_reported_and_kept_marked() {
     let sim = simulate_trial(&model(), &t, &Preset::Dc, &DriverOptions::default()).unwrap();
     let failed: Vec<usize> = sim.failures().iter().map(|f| f.frame).collect();
     assert_eq!(failed, vec![5]);
-    assert_eq!(sim.frames[5].outcome, FrameOutcome::NoContact);
+    assert_eq!(sim.frames[5].status, FrameStatus::NoContact);
     let status = sim.output.values(channels::STATUS).unwrap();
     assert_eq!(status[5], 2.0);
     assert!(status.iter().enumerate().all(|(k, s)| k == 5 || *s == 0.0));
@@ -300,6 +300,40 @@ fn channel_mapping_follows_the_conventions() {
         [30f64.to_radians(), (-2f64).to_radians(), 4f64.to_radians()]
     );
     assert_eq!([q.ml, q.ap, q.si], [1.0, -3.0, 20.0]);
+    // The inverse mapping gives the trial's values back bit for bit (deg -> rad -> deg aside,
+    // exact for these values), and the whole trial round-trips through it.
+    let back = trial_from_targets(t.time_s().to_vec(), &frame_targets(&t).unwrap()).unwrap();
+    for c in C::ALL {
+        let (a, b) = (t.canonical(c).unwrap(), back.canonical(c).unwrap());
+        assert!(
+            (a[0] - b[0]).abs() <= 1e-12 * a[0].abs(),
+            "{c:?}: {a:?} vs {b:?}"
+        );
+    }
+}
+
+#[test]
+fn every_series_names_one_output_column_in_the_documented_order() {
+    let sim = run(&loads_trial(), Preset::Lc, &DriverOptions::default());
+    let names: Vec<&str> = sim.output.channels().iter().map(|c| c.name()).collect();
+    let expected: Vec<&str> = C::ALL
+        .iter()
+        .map(|c| Series::Canonical(*c).name())
+        .chain(Series::CONTACT.iter().map(|s| s.name()))
+        .chain(Series::SOLVER.iter().map(|s| s.name()))
+        .collect();
+    assert_eq!(names, expected);
+    assert_eq!(
+        sim.series(Series::CopAp),
+        sim.output.values("cop_ap_mm").unwrap()
+    );
+    assert_eq!(sim.series(Series::Status).len(), sim.frames.len());
+    let q = sim.coordinates();
+    assert_eq!(
+        q[0].to_degrees_mm()[0],
+        sim.series(Series::Canonical(C::Fe))[0]
+    );
+    assert!(sim.ligament_tension("MCL").is_none());
 }
 
 fn bits(t: &Trial) -> Vec<Vec<u64>> {
@@ -331,7 +365,7 @@ fn batches_give_the_same_bits_on_one_and_two_threads() {
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| simulate_batch(&jobs, &opts, None))
+            .install(|| simulate_batch(&jobs, &opts, &()))
     };
     let one: Vec<SimulatedTrial> = on(1).into_iter().map(Result::unwrap).collect();
     let two: Vec<SimulatedTrial> = on(2).into_iter().map(Result::unwrap).collect();
@@ -400,7 +434,7 @@ fn a_frame_report_reads_as_documented() {
     let report = FrameReport {
         frame: 12,
         time_s: 0.12,
-        outcome: FrameOutcome::NotConverged,
+        status: FrameStatus::NotConverged,
         iterations: 200,
         worst_dof: Dof::Si,
         worst_residual: 1.234,

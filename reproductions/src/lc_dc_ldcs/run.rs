@@ -1,9 +1,8 @@
 //! One simulation: a filtered trial under one preset, through arthro-scenarios' trial driver
-//! ([`simulate_trial`]), reduced to the series the study uses.
+//! (its batch runner), reduced to the series the study uses.
 
-use arthro::contact::FreglyLaw;
-use arthro::data::{CanonicalChannel, Trial};
-use arthro::scenarios::{DriverOptions, JointModel, Preset, SimulatedTrial, simulate_trial};
+use arthro::data::CanonicalChannel;
+use arthro::scenarios::{DriverOptions, ScenarioError, Series, SimulatedTrial};
 
 use crate::study::solver_options;
 
@@ -31,28 +30,19 @@ pub(crate) struct Failure {
     pub message: String,
 }
 
-fn series(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, Failure> {
-    sim.output
-        .values(name)
-        .map(<[f64]>::to_vec)
-        .ok_or_else(|| Failure {
-            frame: 0,
-            message: format!("the driver's output has no `{name}` channel"),
-        })
-}
-
-/// Runs `preset` over `trial` (right knee, filtered). A simulation with any frame that did
-/// not converge is a [`Failure`] naming the first such frame.
-pub(crate) fn simulate(
-    model: &JointModel<FreglyLaw>,
-    preset: Preset,
-    trial: &Trial,
-) -> Result<Simulated, Failure> {
-    let options = DriverOptions {
+/// The driver's settings of every simulation of the study.
+pub(crate) fn driver_options() -> DriverOptions {
+    DriverOptions {
         solver: solver_options(),
         start: None,
-    };
-    let sim = simulate_trial(model, trial, &preset, &options).map_err(|e| Failure {
+    }
+}
+
+/// One simulation of a preset over a trial (right knee, filtered), from arthro-scenarios'
+/// batch runner, reduced to the study's series. A simulation with any frame that did not
+/// converge is a [`Failure`] naming the first such frame.
+pub(crate) fn reduce(result: Result<SimulatedTrial, ScenarioError>) -> Result<Simulated, Failure> {
+    let sim = result.map_err(|e| Failure {
         frame: 0,
         message: e.to_string(),
     })?;
@@ -62,7 +52,7 @@ pub(crate) fn simulate(
             frame: f.frame,
             message: format!(
                 "{} after {} iterations, largest residual {:.3e} in {} ({} failed frames in all)",
-                f.outcome,
+                f.status,
                 f.iterations,
                 f.worst_residual,
                 f.worst_dof.name(),
@@ -70,16 +60,17 @@ pub(crate) fn simulate(
             ),
         });
     }
+    let series = |s: Series| sim.series(s).to_vec();
     let channels = CanonicalChannel::ALL
         .iter()
-        .map(|c| series(&sim, c.name()))
-        .collect::<Result<Vec<_>, _>>()?;
+        .map(|c| series(Series::Canonical(*c)))
+        .collect();
     Ok(Simulated {
         frames: sim.frames.len(),
         iterations: sim.frames.iter().map(|f| f.iterations).sum(),
-        cop_ap_mm: series(&sim, "cop_ap_mm")?,
-        spring_ap_n: series(&sim, "spring_ap_N")?,
-        spring_ie_nm: series(&sim, "spring_ie_Nm")?,
+        cop_ap_mm: series(Series::CopAp),
+        spring_ap_n: series(Series::SpringAp),
+        spring_ie_nm: series(Series::SpringIe),
         channels,
     })
 }

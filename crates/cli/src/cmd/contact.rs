@@ -172,13 +172,18 @@ fn report<L: PressureLaw>(
     json: bool,
 ) -> anyhow::Result<()> {
     let r = model.evaluate(&q.to_pose(), &mut model.new_cache())?;
-    let finite = r.force.iter().chain(r.moment.iter()).all(|x| x.is_finite())
+    let finite = r
+        .wrench
+        .force
+        .iter()
+        .chain(r.wrench.moment.iter())
+        .all(|x| x.is_finite())
         && r.total.peak_pressure.is_finite()
         && r.energy.is_finite();
     if !finite {
         bail!(
             "the contact force or pressure overflows to a non-finite value (force {:?} N, peak {} MPa): --modulus, --thickness or --window are out of any physical range",
-            r.force.as_slice(),
+            r.wrench.force.as_slice(),
             r.total.peak_pressure
         );
     }
@@ -211,8 +216,8 @@ fn point(p: &Option<Point3<f64>>) -> serde_json::Value {
 
 fn to_json(r: &ContactResult) -> serde_json::Value {
     serde_json::json!({
-        "force_N": vec3(&r.force),
-        "moment_Nm": vec3(&(r.moment / 1000.0)),
+        "force_N": vec3(&r.wrench.force),
+        "moment_Nm": vec3(&(r.wrench.moment / 1000.0)),
         "cop_mm": point(&r.total.cop),
         "cop_medial_mm": point(&r.medial.cop),
         "cop_lateral_mm": point(&r.lateral.cop),
@@ -231,11 +236,11 @@ fn print_table(r: &ContactResult) {
         p.map(|p| format!("{:9.3} {:9.3} {:9.3}", p.x, p.y, p.z))
             .unwrap_or_else(|| "        -         -         -".into())
     };
-    let m = r.moment / 1000.0;
+    let m = r.wrench.moment / 1000.0;
     println!("quantity            x         y         z");
     println!(
         "force_N     {:9.3} {:9.3} {:9.3}",
-        r.force.x, r.force.y, r.force.z
+        r.wrench.force.x, r.wrench.force.y, r.wrench.force.z
     );
     println!("moment_Nm   {:9.4} {:9.4} {:9.4}", m.x, m.y, m.z);
     println!("cop_mm      {}", fmt(&r.total.cop));
