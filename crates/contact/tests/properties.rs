@@ -285,3 +285,45 @@ fn mismatched_cache_is_an_error() {
         Err(ContactError::CacheMismatch { cache: 3, .. })
     ));
 }
+
+#[test]
+fn near_misses_at_the_rim_match_a_cold_cache() {
+    // The layer reaches 4 mm beyond the cap's 8 mm rim, so the rays of the elements near the
+    // rim just miss (no clearance certificate, D <= w); the cap slides 0.1 mm and turns 0.2 deg
+    // per frame until its rim has swept over them. Warm and cold caches must see the same
+    // elements.
+    let model = linear_model(&flat_insert(12.0, 0.5), &sphere_femur(25.0, 8.0, 0.25), 6.0);
+    let mut warm = model.new_cache();
+    let mut newly_seen = 0;
+    let mut seen_before = 0;
+    for k in 0..40 {
+        let t = k as f64;
+        let q =
+            JointCoordinates::from_degrees_mm(0.2 * t, -0.1 * t, 0.2 * t, 0.1 * t, -0.05 * t, -0.2);
+        let a = model.evaluate(&q.to_pose(), &mut warm).unwrap();
+        let b = model
+            .evaluate(&q.to_pose(), &mut model.new_cache())
+            .unwrap();
+        let seen: Vec<bool> = b.depth.iter().map(|d| d.is_finite()).collect();
+        assert_eq!(
+            a.depth.iter().map(|d| d.is_finite()).collect::<Vec<_>>(),
+            seen,
+            "frame {k}: elements seeing the surface"
+        );
+        assert_eq!(
+            a.total.active_elements, b.total.active_elements,
+            "frame {k}"
+        );
+        assert!(
+            (a.wrench.force - b.wrench.force).norm() <= 1e-12 * b.wrench.force.norm(),
+            "frame {k}"
+        );
+        let count = seen.iter().filter(|&&s| s).count();
+        if k > 0 && count != seen_before {
+            newly_seen += 1;
+        }
+        seen_before = count;
+    }
+    // The rim did cross elements during the sweep (the test exercised the near misses).
+    assert!(newly_seen > 10, "{newly_seen}");
+}
