@@ -1,5 +1,5 @@
-//! The hot paths of arthro-musculo on lenhart2015 (skipped with a message where the shared data
-//! is absent): posing the model, and all 120 paths' lengths with their moment arms about the
+//! The hot paths of arthro-musculo on lenhart2015 (`data/lenhart2015/`, else the shared data;
+//! skipped with a message where neither is present): posing the model, and all 120 paths' lengths with their moment arms about the
 //! six knee coordinates at one pose (with OpenSim wrapping), and
 //! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass; files read once,
 //! outside the timing).
@@ -16,9 +16,19 @@ use arthro_musculo::path::length_and_moment_arms;
 use arthro_musculo::{Kinematics, OpenSimWrapping, read_model};
 use criterion::{Criterion, criterion_group, criterion_main};
 
+/// lenhart2015 from the project copy (`data/lenhart2015/`), else the shared data set.
+fn lenhart_osim() -> PathBuf {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let local = manifest.join("data/lenhart2015/lenhart2015.osim");
+    if local.exists() {
+        local
+    } else {
+        manifest.join("../../../shared/data/models/lenhart2015/lenhart2015.osim")
+    }
+}
+
 fn bench_paths(c: &mut Criterion) {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
+    let path = lenhart_osim();
     if !path.exists() {
         println!("{} is absent: nothing to benchmark", path.display());
         return;

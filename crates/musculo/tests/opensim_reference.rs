@@ -1,8 +1,10 @@
 //! arthro-musculo against OpenSim 4.6: reference vectors written by
 //! `scripts/opensim_reference.py` into `reference/`.
 //!
-//! The lenhart2015 tests read the model from `../shared/data/models/lenhart2015/` and skip with
+//! The lenhart2015 tests read the model from `data/lenhart2015/` (else `../shared`) and skip with
 //! a printed reason when it is absent; the function and tiny-model tests need only `reference/`.
+
+mod common;
 
 use std::collections::HashMap;
 use std::path::PathBuf;
@@ -18,17 +20,7 @@ fn reference(name: &str) -> PathBuf {
 }
 
 fn lenhart() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "skipped: {} is absent (needs the shared data beside the repo)",
-            p.display()
-        );
-        None
-    }
+    common::lenhart_osim()
 }
 
 /// A CSV file as its header and rows of strings.

@@ -3,6 +3,8 @@
 //! poses. On the tiny reference model (always) and on lenhart2015 (when the shared data is
 //! present).
 
+mod common;
+
 use std::path::PathBuf;
 
 use arthro_musculo::inverse_dynamics::body_motion;
@@ -16,14 +18,7 @@ fn tiny() -> Model {
 }
 
 fn lenhart() -> Option<Model> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
-    if p.exists() {
-        Some(read_model(p).unwrap())
-    } else {
-        println!("skipped: {} is absent", p.display());
-        None
-    }
+    common::lenhart_osim().map(|p| read_model(p).unwrap())
 }
 
 /// A pose inside the coordinate ranges (translations near their defaults) from unit samples.

@@ -1,22 +1,14 @@
 //! The `.osim` reader: what lenhart2015 holds, and errors that name file, element and line.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 
 use arthro_musculo::model::{JointKind, Quadrant, WrapShape};
 use arthro_musculo::{MusculoError, parse_model, read_model};
 
 fn lenhart() -> Option<PathBuf> {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/models/lenhart2015/lenhart2015.osim");
-    if p.exists() {
-        Some(p)
-    } else {
-        println!(
-            "skipped: {} is absent (needs the shared data beside the repo)",
-            p.display()
-        );
-        None
-    }
+    common::lenhart_osim()
 }
 
 #[test]
@@ -130,4 +122,57 @@ fn natural_cubic_spline_is_refused_as_opensim_4_6_has_none() {
     );
     let err = parse_model(&text, Path::new("n.osim")).unwrap_err();
     assert!(err.to_string().contains("NaturalCubicSpline"), "{err}");
+}
+
+/// The project copy in `data/lenhart2015/` equals the shared data set byte for byte (checked
+/// where the shared data is beside the repository) and lists every file it holds.
+#[test]
+fn project_copy_of_lenhart2015_equals_the_shared_files() {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let local = manifest.join("data/lenhart2015");
+    let sums = std::fs::read_to_string(local.join("SHA256SUMS")).unwrap();
+    let files: Vec<&str> = sums
+        .lines()
+        .map(|l| {
+            l.split_whitespace()
+                .nth(1)
+                .unwrap()
+                .trim_start_matches("./")
+        })
+        .collect();
+    assert_eq!(files.len(), 15);
+    for f in &files {
+        assert!(local.join(f).exists(), "{f} is listed but absent");
+    }
+    let shared = manifest.join("../../../shared/data/models/lenhart2015");
+    if !shared.exists() {
+        println!("skipped the comparison: {} is absent", shared.display());
+        return;
+    }
+    for f in &files {
+        let a = std::fs::read(local.join(f)).unwrap();
+        let b = std::fs::read(shared.join(f)).unwrap();
+        assert!(a == b, "{f} differs from the shared copy");
+    }
+}
+
+/// Every mesh the two contact forces name resolves inside the project copy.
+#[test]
+fn project_copy_holds_every_contact_mesh() {
+    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
+    let m = read_model(manifest.join("data/lenhart2015/lenhart2015.osim")).unwrap();
+    assert_eq!(m.contact_meshes.len(), 3);
+    for mesh in &m.contact_meshes {
+        let file = mesh.mesh_file.resolved.as_ref().expect("the mesh resolves");
+        assert!(
+            file.starts_with(manifest.join("data/lenhart2015")),
+            "{}",
+            file.display()
+        );
+        let back = mesh
+            .mesh_back_file
+            .as_ref()
+            .and_then(|b| b.resolved.as_ref());
+        assert!(back.expect("the back mesh resolves").exists());
+    }
 }
