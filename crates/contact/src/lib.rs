@@ -11,6 +11,9 @@
 //! - [`surface`]: the rigid femoral surface with its BVH ([`FemoralSurface`]).
 //! - [`evaluate`]: the contact pass ([`ContactModel::evaluate`]): wrench, compartments, CoP,
 //!   area, peak pressure, energy, per-element pressure; [`ContactCache`] between frames.
+//! - [`cartilage`]: cartilage on cartilage, both layers deformable, as OpenSim-JAM's
+//!   `Smith2018ArticularContactForce` ([`cartilage::CartilageContact`]), with the exact wrench
+//!   derivative with respect to the relative pose.
 //! - [`derivative`]: the 6x6 wrench derivative and the energy gradient with respect to the joint
 //!   coordinates ([`ContactModel::evaluate_with_derivative`]).
 //!
@@ -45,6 +48,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod cartilage;
 pub mod derivative;
 pub mod error;
 pub mod evaluate;

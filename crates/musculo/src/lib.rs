@@ -1,7 +1,8 @@
 //! OpenSim musculoskeletal models in Rust: the `.osim` reader, multibody kinematics (body poses,
 //! velocities, accelerations, point Jacobians), muscle and ligament path lengths and moment arms,
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
-//! and inverse dynamics, checked against OpenSim 4.6.
+//! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
+//! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact).
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
 //! of arthro works in millimetres, and the conversion happens where this crate hands geometry to
@@ -31,6 +32,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod contact;
 pub mod error;
 pub mod external_loads;
 pub mod function;
