@@ -8,7 +8,7 @@ use roxmltree::Node;
 use super::Builder;
 use super::xml::{child, elements, name_of, objects};
 use crate::error::Result;
-use crate::function::{Function, SimmSpline};
+use crate::function::Function;
 use crate::model::{Coordinate, Joint, JointKind, MotionType, TransformAxis};
 
 const AXIS_NAMES: [&str; 6] = [
@@ -305,51 +305,9 @@ impl<'c, 'a, 'i> Builder<'c, 'a, 'i> {
         })
     }
 
-    /// A function element: `Constant`, `LinearFunction`, `PolynomialFunction`, `SimmSpline`,
-    /// `MultiplierFunction`; anything else is an error naming it.
+    /// A function element (see [`super::xml::read_function`]).
     pub(super) fn function(&mut self, f: Node<'a, 'i>) -> Result<Function> {
-        let tag = f.tag_name().name();
-        match tag {
-            "Constant" => Ok(Function::Constant(self.ctx.f64_or(f, "value", 0.0)?)),
-            "LinearFunction" => {
-                let c = self.ctx.numbers(f, "coefficients")?.unwrap_or_else(|| vec![1.0, 0.0]);
-                if c.len() != 2 {
-                    return Err(self.ctx.err(f, "a LinearFunction has two coefficients"));
-                }
-                Ok(Function::Linear {
-                    slope: c[0],
-                    intercept: c[1],
-                })
-            }
-            "PolynomialFunction" => {
-                let c = self.ctx.numbers(f, "coefficients")?.unwrap_or_default();
-                if c.is_empty() {
-                    return Err(self.ctx.err(f, "a PolynomialFunction needs coefficients"));
-                }
-                Ok(Function::Polynomial(c))
-            }
-            "SimmSpline" => {
-                let x = self.ctx.numbers(f, "x")?.unwrap_or_default();
-                let y = self.ctx.numbers(f, "y")?.unwrap_or_default();
-                if x.windows(2).any(|w| w[1] <= w[0] || w[1].is_nan()) {
-                    return Err(self.ctx.err(f, "spline knots must increase"));
-                }
-                SimmSpline::new(x, y)
-                    .map(Function::SimmSpline)
-                    .ok_or_else(|| self.ctx.err(f, "a SimmSpline needs at least two knots and as many x as y"))
-            }
-            "MultiplierFunction" => {
-                let inner = child(f, "function")
-                    .and_then(|c| elements(c).next())
-                    .ok_or_else(|| self.ctx.err(f, "missing <function>"))?;
-                Ok(Function::Multiplier {
-                    function: Box::new(self.function(inner)?),
-                    scale: self.ctx.f64_or(f, "scale", 1.0)?,
-                })
-            }
-            "NaturalCubicSpline" => Err(self.ctx.err(f, "NaturalCubicSpline is not a class of OpenSim 4.6 (use SimmSpline)")),
-            _ => Err(self.ctx.err(f, "function type not supported (Constant, LinearFunction, PolynomialFunction, SimmSpline and MultiplierFunction are)")),
-        }
+        super::xml::read_function(self.ctx, f)
     }
 
     /// OpenSim 4.6's classification, checked on lenhart2015: the first axis of a

@@ -8,6 +8,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use roxmltree::{Document, Node};
 
 use crate::error::{MusculoError, Result};
+use crate::function::{Function, SimmSpline};
 use crate::model::Notice;
 
 /// Elements that only concern display; they never change mechanics and are skipped without a
@@ -253,5 +254,52 @@ mod tests {
         ));
         let v = q * Vector3::x();
         assert!((v - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-12, "{v}");
+    }
+}
+
+/// A function element: `Constant`, `LinearFunction`, `PolynomialFunction`, `SimmSpline`,
+/// `MultiplierFunction`; anything else is an error naming it.
+pub(crate) fn read_function(ctx: &Ctx, f: Node) -> Result<Function> {
+    let tag = f.tag_name().name();
+    match tag {
+        "Constant" => Ok(Function::Constant(ctx.f64_or(f, "value", 0.0)?)),
+        "LinearFunction" => {
+            let c = ctx.numbers(f, "coefficients")?.unwrap_or_else(|| vec![1.0, 0.0]);
+            if c.len() != 2 {
+                return Err(ctx.err(f, "a LinearFunction has two coefficients"));
+            }
+            Ok(Function::Linear {
+                slope: c[0],
+                intercept: c[1],
+            })
+        }
+        "PolynomialFunction" => {
+            let c = ctx.numbers(f, "coefficients")?.unwrap_or_default();
+            if c.is_empty() {
+                return Err(ctx.err(f, "a PolynomialFunction needs coefficients"));
+            }
+            Ok(Function::Polynomial(c))
+        }
+        "SimmSpline" => {
+            let x = ctx.numbers(f, "x")?.unwrap_or_default();
+            let y = ctx.numbers(f, "y")?.unwrap_or_default();
+            if x.windows(2).any(|w| w[1] <= w[0] || w[1].is_nan()) {
+                return Err(ctx.err(f, "spline knots must increase"));
+            }
+            SimmSpline::new(x, y)
+                .map(Function::SimmSpline)
+                .ok_or_else(|| ctx.err(f, "a SimmSpline needs at least two knots and as many x as y"))
+        }
+        "MultiplierFunction" => {
+            let inner = child(f, "function")
+                .and_then(|c| elements(c).next())
+                .ok_or_else(|| ctx.err(f, "missing <function>"))?;
+            Ok(Function::Multiplier {
+                function: Box::new(read_function(ctx, inner)?),
+                scale: ctx.f64_or(f, "scale", 1.0)?,
+            })
+        }
+        "NaturalCubicSpline" => Err(ctx.err(f, "NaturalCubicSpline is not a class of OpenSim 4.6 (use SimmSpline)")),
+        _ => Err(ctx.err(f, "function type not supported (Constant, LinearFunction, PolynomialFunction, SimmSpline and MultiplierFunction are)")),
     }
 }
