@@ -247,3 +247,41 @@ fn errors_name_the_element_and_line() {
         Err(MusculoError::Io { .. })
     ));
 }
+
+/// The project's walking settings (`data/lenhart2015/walking_comak_settings.xml`, the shipped
+/// file with its paths pointed at the project copy): every file it names exists and reads, and
+/// every coordinate it lists is one of the model's, each in one role.
+#[test]
+fn the_project_walking_settings_name_files_that_read() {
+    let file = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("data/lenhart2015/walking_comak_settings.xml");
+    let s = ComakSettings::read(&file).unwrap();
+    let shipped = ComakSettings::read(shipped()).unwrap();
+    assert_eq!(s.secondary_coordinates, shipped.secondary_coordinates);
+    assert_eq!(s.primary_coordinates, shipped.primary_coordinates);
+    assert_eq!(s.prescribed_coordinates, shipped.prescribed_coordinates);
+    let model = arthro_musculo::read_model(&s.model_file).unwrap();
+    let traj =
+        arthro_musculo::motion::CoordinateTrajectory::read(&model, &s.coordinates_file).unwrap();
+    assert!(traj.time[0] <= s.start_time && *traj.time.last().unwrap() >= s.stop_time);
+    arthro_musculo::external_loads::ExternalLoads::read(
+        &model,
+        s.external_loads_file.as_ref().unwrap(),
+    )
+    .unwrap();
+    assert!(s.force_set_file.as_ref().unwrap().exists());
+    let mut role = vec![0; model.coordinates.len()];
+    let all = s
+        .prescribed_coordinates
+        .iter()
+        .chain(&s.primary_coordinates)
+        .chain(s.secondary_coordinates.iter().map(|c| &c.coordinate));
+    for name in all {
+        let i = model
+            .coordinate_index(name)
+            .unwrap_or_else(|| panic!("{name} is not a coordinate of the model"));
+        role[i] += 1;
+    }
+    assert!(role.iter().all(|&r| r <= 1));
+    assert_eq!(role.iter().sum::<usize>(), 36 + 5 + 11);
+}

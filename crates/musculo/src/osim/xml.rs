@@ -222,41 +222,6 @@ pub(crate) fn join_path(owner: &str, socket: &str) -> String {
     format!("/{}", parts.join("/"))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn socket_paths_join_like_opensim() {
-        assert_eq!(
-            join_path("/jointset/hip_r", "pelvis_offset"),
-            "/jointset/hip_r/pelvis_offset"
-        );
-        assert_eq!(
-            join_path("/jointset/hip_r", "/bodyset/pelvis"),
-            "/bodyset/pelvis"
-        );
-        assert_eq!(join_path("/bodyset/pelvis/geom", ".."), "/bodyset/pelvis");
-        assert_eq!(
-            join_path("/bodyset/pelvis", "../femur_r"),
-            "/bodyset/femur_r"
-        );
-    }
-
-    #[test]
-    fn body_fixed_xyz_applies_x_first_in_the_parent() {
-        // Rx(90 deg) then Rz(90 deg) about the new z: the image of x is the old z... check
-        // against the matrix product Rx * Rz.
-        let q = body_fixed_xyz(Vector3::new(
-            std::f64::consts::FRAC_PI_2,
-            0.0,
-            std::f64::consts::FRAC_PI_2,
-        ));
-        let v = q * Vector3::x();
-        assert!((v - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-12, "{v}");
-    }
-}
-
 /// A function element: `Constant`, `LinearFunction`, `PolynomialFunction`, `SimmSpline`,
 /// `MultiplierFunction`; anything else is an error naming it.
 pub(crate) fn read_function(ctx: &Ctx, f: Node) -> Result<Function> {
@@ -301,5 +266,40 @@ pub(crate) fn read_function(ctx: &Ctx, f: Node) -> Result<Function> {
         }
         "NaturalCubicSpline" => Err(ctx.err(f, "NaturalCubicSpline is not a class of OpenSim 4.6 (use SimmSpline)")),
         _ => Err(ctx.err(f, "function type not supported (Constant, LinearFunction, PolynomialFunction, SimmSpline and MultiplierFunction are)")),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn socket_paths_join_like_opensim() {
+        assert_eq!(
+            join_path("/jointset/hip_r", "pelvis_offset"),
+            "/jointset/hip_r/pelvis_offset"
+        );
+        assert_eq!(
+            join_path("/jointset/hip_r", "/bodyset/pelvis"),
+            "/bodyset/pelvis"
+        );
+        assert_eq!(join_path("/bodyset/pelvis/geom", ".."), "/bodyset/pelvis");
+        assert_eq!(
+            join_path("/bodyset/pelvis", "../femur_r"),
+            "/bodyset/femur_r"
+        );
+    }
+
+    #[test]
+    fn body_fixed_xyz_applies_x_first_in_the_parent() {
+        // Rx(90 deg) then Rz(90 deg) about the new z: the image of x is the old z... check
+        // against the matrix product Rx * Rz.
+        let q = body_fixed_xyz(Vector3::new(
+            std::f64::consts::FRAC_PI_2,
+            0.0,
+            std::f64::consts::FRAC_PI_2,
+        ));
+        let v = q * Vector3::x();
+        assert!((v - Vector3::new(0.0, 0.0, 1.0)).norm() < 1e-12, "{v}");
     }
 }
