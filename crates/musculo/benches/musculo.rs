@@ -1,14 +1,15 @@
 //! The hot paths of arthro-musculo on lenhart2015 (`data/lenhart2015/`, else the shared data;
-//! skipped with a message where neither is present): posing the model, and all 120 paths' lengths with their moment arms about the
-//! six knee coordinates at one pose (with OpenSim wrapping), and
-//! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass; files read once,
-//! outside the timing).
+//! skipped with a message where neither is present): posing the model, all 120 paths' lengths
+//! with their moment arms about the six knee coordinates at one pose (with OpenSim wrapping),
+//! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass), and the two
+//! cartilage contacts at one pose of the trial (files and meshes read once, outside the timing).
 //!
 //! Run: `cargo bench -p arthro-musculo --bench musculo`.
 
 use std::hint::black_box;
 use std::path::PathBuf;
 
+use arthro_musculo::contact::ArticularContactModel;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::CoordinateTrajectory;
@@ -82,5 +83,57 @@ fn bench_paths(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench_paths);
+/// lenhart2015's two cartilage contacts at the walking trial's 1.7 s (primary coordinates from
+/// the trial, secondary knee coordinates at the model's defaults): one evaluation with a fresh
+/// cache (every ray through the BVH) and with the cache of the same pose (the walk from the last
+/// hit), the pose of the bodies included.
+fn bench_contact(c: &mut Criterion) {
+    let path = lenhart_osim();
+    if !path.exists() {
+        println!("{} is absent: nothing to benchmark", path.display());
+        return;
+    }
+    let model = read_model(&path).expect("lenhart2015 reads");
+    let dir = path.parent().expect("a folder").join("motion_data");
+    let traj =
+        CoordinateTrajectory::read(&model, dir.join("overground_17_ik.mot")).expect("IK reads");
+    let i = traj
+        .time
+        .iter()
+        .position(|&t| t >= 1.7 - 1e-9)
+        .expect("1.7 s");
+    let mut q = traj.frames[i].clone();
+    let d = model.default_coordinates();
+    for n in [
+        "knee_add_r",
+        "knee_rot_r",
+        "knee_tx_r",
+        "knee_ty_r",
+        "knee_tz_r",
+    ] {
+        let k = model.coordinate_index(n).expect("a knee coordinate");
+        q[k] = d[k];
+    }
+    let mut g = c.benchmark_group("cartilage contact");
+    for name in ["tf_contact", "pf_contact"] {
+        let pair = ArticularContactModel::from_model(&model, name).expect("the contact builds");
+        g.bench_function(format!("{name}, fresh cache"), |b| {
+            b.iter(|| {
+                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+                pair.evaluate(&kin, &mut pair.new_cache())
+                    .expect("evaluates")
+            })
+        });
+        let mut cache = pair.new_cache();
+        g.bench_function(format!("{name}, warm cache"), |b| {
+            b.iter(|| {
+                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+                pair.evaluate(&kin, &mut cache).expect("evaluates")
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench_paths, bench_contact);
 criterion_main!(benches);
