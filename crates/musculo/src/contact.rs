@@ -22,7 +22,7 @@ use arthro_contact::cartilage::{
 };
 use arthro_geometry::TriMesh;
 use arthro_geometry::stl::{LengthUnit, StlOptions, read_stl};
-use nalgebra::{Isometry3, Point3, Vector3};
+use nalgebra::{Isometry3, Matrix6, Matrix6xX, Point3, Vector3};
 
 use crate::error::{MusculoError, Result};
 use crate::kinematics::Kinematics;
@@ -202,13 +202,16 @@ impl ArticularContactModel {
         kin: &Kinematics,
         cache: &mut CartilageCache,
     ) -> Result<ArticularContactForces> {
-        let (xc, xt) = self.mesh_poses(kin);
-        let mut rel = xc.inverse() * xt;
-        rel.translation.vector *= MM;
         let r = self
             .pair
-            .evaluate(&rel, cache)
+            .evaluate(&self.relative_pose_mm(kin), cache)
             .map_err(|e| contact_error(&self.name, e))?;
+        Ok(self.forces(kin, r))
+    }
+
+    /// The SI forces and generalized forces of a contact-crate result at this pose.
+    fn forces(&self, kin: &Kinematics, r: CartilageResult) -> ArticularContactForces {
+        let (xc, _) = self.mesh_poses(kin);
         let force = xc.rotation * r.force;
         let moment = xc.rotation * r.moment / MM;
         let point = xc.translation.vector;
@@ -228,7 +231,7 @@ impl ArticularContactModel {
                     + (wc.column(k) - wt.column(k)).dot(&moment)
             })
             .collect();
-        Ok(ArticularContactForces {
+        ArticularContactForces {
             force,
             moment,
             point,
@@ -240,6 +243,54 @@ impl ArticularContactModel {
                 .map(|p| (xc * Point3::from(p / MM)).coords),
             energy: r.energy / MM,
             in_casting_frame: r,
-        })
+        }
+    }
+
+    /// The relative twist Jacobian `T` (6 x coordinates): per unit rate of each coordinate,
+    /// the angular velocity (rad) and the velocity at the casting mesh origin (mm) of the target
+    /// mesh relative to the casting mesh, in the casting mesh frame, i.e. the twist that
+    /// [`CartilageContact::evaluate_with_derivative`] differentiates by. The wrench on the
+    /// casting mesh in its own frame (mm, N, N*mm) then has `dW/dq = D T`.
+    pub fn relative_twist_jacobian(&self, kin: &Kinematics) -> Matrix6xX<f64> {
+        let (xc, _) = self.mesh_poses(kin);
+        let point = xc.translation.vector;
+        let model = kin.model();
+        let local = |f: usize| (kin.frame_pose(f).inverse() * Point3::from(point)).coords;
+        let jc = kin.point_jacobian(self.casting_frame, &local(self.casting_frame));
+        let jt = kin.point_jacobian(self.target_frame, &local(self.target_frame));
+        let wc = kin.angular_jacobian(model.frames[self.casting_frame].body);
+        let wt = kin.angular_jacobian(model.frames[self.target_frame].body);
+        let rt = xc.rotation.inverse();
+        let n = kin.coordinates().len();
+        let mut t = Matrix6xX::zeros(n);
+        for k in 0..n {
+            let w = rt * (wt.column(k) - wc.column(k));
+            let v = rt * (jt.column(k) - jc.column(k)) * MM;
+            for r in 0..3 {
+                t[(r, k)] = w[r];
+                t[(r + 3, k)] = v[r];
+            }
+        }
+        t
+    }
+
+    /// [`Self::evaluate`] with the exact derivative `D` of the casting-frame wrench
+    /// ([`ArticularContactForces::in_casting_frame`]: `F` N, `M` N*mm) with respect to the
+    /// relative twist (per rad, per mm) and the twist Jacobian `T`
+    /// ([`Self::relative_twist_jacobian`]); `D T` is the wrench's derivative with respect to
+    /// the coordinates (per rad or per m of each).
+    ///
+    /// # Errors
+    /// As [`Self::evaluate`].
+    pub fn evaluate_with_derivative(
+        &self,
+        kin: &Kinematics,
+        cache: &mut CartilageCache,
+    ) -> Result<(ArticularContactForces, Matrix6<f64>, Matrix6xX<f64>)> {
+        let (r, d, _) = self
+            .pair
+            .evaluate_with_derivative(&self.relative_pose_mm(kin), cache)
+            .map_err(|e| contact_error(&self.name, e))?;
+        Ok((self.forces(kin, r), d, self.relative_twist_jacobian(kin)))
     }
 }

@@ -176,3 +176,77 @@ fn variable_thickness_comes_from_the_bone_meshes() {
     assert!(h.iter().all(|&t| (1.0..=10.0).contains(&t)));
     assert!(h.iter().any(|&t| (t - 3.0).abs() > 0.1));
 }
+
+/// `D T` (the contact crate's exact derivative by the relative twist, chained with the
+/// relative twist Jacobian of the model's kinematics) equals central differences of the
+/// casting-frame wrench with respect to each knee and patellofemoral coordinate.
+#[test]
+fn wrench_derivative_by_the_coordinates_equals_central_differences() {
+    let Some((model, traj)) = lenhart() else {
+        return;
+    };
+    let q = walking_pose(&model, &traj, 1.7);
+    for (name, coords) in [
+        (
+            "tf_contact",
+            [
+                "knee_flex_r",
+                "knee_add_r",
+                "knee_rot_r",
+                "knee_tx_r",
+                "knee_ty_r",
+                "knee_tz_r",
+            ],
+        ),
+        (
+            "pf_contact",
+            [
+                "pf_flex_r",
+                "pf_rot_r",
+                "pf_tilt_r",
+                "pf_tx_r",
+                "pf_ty_r",
+                "pf_tz_r",
+            ],
+        ),
+    ] {
+        let pair = ArticularContactModel::from_model(&model, name).unwrap();
+        let kin = Kinematics::new(&model, &q).unwrap();
+        let (f, d, t) = pair
+            .evaluate_with_derivative(&kin, &mut pair.new_cache())
+            .unwrap();
+        let dw = d * &t;
+        let wrench = |q: &[f64]| {
+            let kin = Kinematics::new(&model, q).unwrap();
+            let r = pair
+                .evaluate(&kin, &mut pair.new_cache())
+                .unwrap()
+                .in_casting_frame;
+            nalgebra::Vector6::new(
+                r.force.x, r.force.y, r.force.z, r.moment.x, r.moment.y, r.moment.z,
+            )
+        };
+        let scale = dw.abs().max();
+        assert!(scale > 0.0 && f.in_casting_frame.contacting > 0);
+        for n in coords {
+            let i = model.coordinate_index(n).unwrap();
+            let h = 1e-7;
+            let (mut qp, mut qm) = (q.clone(), q.clone());
+            qp[i] += h;
+            qm[i] -= h;
+            let fd = (wrench(&qp) - wrench(&qm)) / (2.0 * h);
+            let col = dw.column(i);
+            println!(
+                "{name} {n}: |fd - DT| / max {:.2e}",
+                (fd - col).norm() / scale
+            );
+            assert!(
+                (fd - col).norm() < 1e-3 * scale,
+                "{name} {n}: {fd:?} vs {col:?}"
+            );
+        }
+        // Coordinates that move both bodies together (the hip) leave the wrench unchanged.
+        let hip = model.coordinate_index("hip_flex_r").unwrap();
+        assert!(dw.column(hip).norm() < 1e-9 * scale);
+    }
+}
