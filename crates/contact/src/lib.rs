@@ -1,8 +1,8 @@
 //! # arthro-contact
 //!
-//! Elastic-foundation contact between a rigid femoral surface and a deformable insert, with exact
-//! derivatives: the contact model of Bei and Fregly 2004 / Fregly et al. 2008 and OpenSim-JAM,
-//! usable with any solver. Units: mm, N, N*mm, MPa; poses and joint coordinates from
+//! Elastic-foundation contact between a rigid femoral surface and a deformable insert, and between
+//! two cartilage layers ([`cartilage`]), with exact derivatives: the contact model of Bei and
+//! Fregly 2004 / Fregly et al. 2008 and OpenSim-JAM, usable with any solver. Units: mm, N, N*mm, MPa; poses and joint coordinates from
 //! `arthro-geometry` (radians, mm).
 //!
 //! - [`law`]: pressure laws `p(d, h)` with `dp/dd` and the stored energy ([`LinearLaw`],

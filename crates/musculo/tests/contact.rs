@@ -250,3 +250,29 @@ fn wrench_derivative_by_the_coordinates_equals_central_differences() {
         assert!(dw.column(hip).norm() < 1e-9 * scale);
     }
 }
+
+/// A contact mesh the reader could not find is an error where contact is built, naming the
+/// mesh and the file; an unknown contact name is an error naming it.
+#[test]
+fn a_missing_mesh_is_an_error_naming_it() {
+    let Some((mut model, _)) = lenhart() else {
+        return;
+    };
+    let i = model
+        .contact_meshes
+        .iter()
+        .position(|m| m.name == "femur_cartilage")
+        .unwrap();
+    model.contact_meshes[i].mesh_file.resolved = None;
+    let e = ArticularContactModel::from_model(&model, "tf_contact")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("femur_cartilage") && e.contains("lenhart2015-R-femur-cartilage.stl"),
+        "{e}"
+    );
+    let e = ArticularContactModel::from_model(&model, "ac_contact")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("ac_contact"), "{e}");
+}
