@@ -1,8 +1,8 @@
 //! # arthro-contact
 //!
-//! Elastic-foundation contact between a rigid femoral surface and a deformable insert, with exact
-//! derivatives: the contact model of Bei and Fregly 2004 / Fregly et al. 2008 and OpenSim-JAM,
-//! usable with any solver. Units: mm, N, N*mm, MPa; poses and joint coordinates from
+//! Elastic-foundation contact between a rigid femoral surface and a deformable insert, and between
+//! two cartilage layers ([`cartilage`]), with exact derivatives: the contact model of Bei and
+//! Fregly 2004 / Fregly et al. 2008 and OpenSim-JAM, usable with any solver. Units: mm, N, N*mm, MPa; poses and joint coordinates from
 //! `arthro-geometry` (radians, mm).
 //!
 //! - [`law`]: pressure laws `p(d, h)` with `dp/dd` and the stored energy ([`LinearLaw`],
@@ -11,6 +11,9 @@
 //! - [`surface`]: the rigid femoral surface with its BVH ([`FemoralSurface`]).
 //! - [`evaluate`]: the contact pass ([`ContactModel::evaluate`]): wrench, compartments, CoP,
 //!   area, peak pressure, energy, per-element pressure; [`ContactCache`] between frames.
+//! - [`cartilage`]: cartilage on cartilage, both layers deformable, as OpenSim-JAM's
+//!   `Smith2018ArticularContactForce` ([`cartilage::CartilageContact`]), with the exact wrench
+//!   derivative with respect to the relative pose.
 //! - [`derivative`]: the 6x6 wrench derivative and the energy gradient with respect to the joint
 //!   coordinates ([`ContactModel::evaluate_with_derivative`]).
 //!
@@ -45,6 +48,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod cartilage;
 pub mod derivative;
 pub mod error;
 pub mod evaluate;
