@@ -1,0 +1,33 @@
+//! # arthro (Python module)
+//!
+//! The Python binding of the arthro crates, built by maturin into `import arthro`:
+//!
+//! - [`signal`]: Butterworth design, zero-phase filtering and Welch spectra, equal to
+//!   `scipy.signal` (arthro-signal);
+//! - [`contact`]: the elastic-foundation contact model of a femoral and an insert surface
+//!   (arthro-contact, arthro-geometry);
+//! - [`simulate`]: a measured trial, frame by frame, under a control scenario (arthro-scenarios).
+//!
+//! Units are those of the Rust crates at their I/O boundary (`docs/conventions.md`): Hz; angles
+//! in degrees, lengths in mm, forces in N, moments in N*m, pressures in MPa. Arrays go in and
+//! out as numpy `float64` arrays; every Rust error is raised as `arthro.ArthroError` (a
+//! `ValueError`) carrying the Rust message. This file only assembles the module; each area
+//! lives in its own file so that the binding stays a thin layer over the library API.
+
+mod contact;
+mod error;
+mod signal;
+mod simulate;
+
+use pyo3::prelude::*;
+
+/// The `arthro` extension module.
+#[pymodule]
+fn arthro(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("ArthroError", m.py().get_type::<error::ArthroError>())?;
+    signal::register(m)?;
+    contact::register(m)?;
+    simulate::register(m)?;
+    Ok(())
+}
