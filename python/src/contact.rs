@@ -1,7 +1,7 @@
 //! `arthro.ContactModel` and `arthro.ContactResult`: arthro-contact's elastic-foundation model of
 //! a femoral and an insert surface, evaluated at a pose in degrees and millimetres.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use arthro_contact::nalgebra::{Point3, Vector3};
 use arthro_contact::{
@@ -15,7 +15,7 @@ use pyo3::exceptions::PyUserWarning;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyMapping};
 
-use crate::error::{arthro_error, to_py};
+use crate::error::{arthro_error, message, to_py};
 
 /// Registers the contact classes on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -63,6 +63,11 @@ fn law(name: &str, modulus: f64, poisson: f64) -> PyResult<Law> {
             "unknown law {other:?}; use \"linear\", \"fregly\" or \"log\""
         ))),
     }
+}
+
+/// `what path: the error and its causes`.
+fn in_context(what: &str, path: &Path, e: &(dyn std::error::Error + 'static)) -> String {
+    format!("{what} {}: {}", path.display(), message(e))
 }
 
 /// `linear law (E 463 MPa, nu 0.46)`, for `repr`.
@@ -187,16 +192,18 @@ impl PyContactModel {
         if let Some(size) = element_size {
             params = params.with_element_size(size);
         }
-        let model = py.detach(|| -> Result<_, Box<dyn std::error::Error + Send + Sync>> {
-            let implant = Implant::build(params)?;
-            Ok(
-                ContactModel::from_implant(&implant, law)?.with_options(ContactOptions {
-                    window,
-                    ..ContactOptions::default()
-                })?,
-            )
+        let model = py.detach(|| -> Result<_, String> {
+            let implant = Implant::build(params).map_err(|e| message(&e))?;
+            ContactModel::from_implant(&implant, law)
+                .and_then(|m| {
+                    m.with_options(ContactOptions {
+                        window,
+                        ..ContactOptions::default()
+                    })
+                })
+                .map_err(|e| message(&e))
         });
-        let model = model.map_err(|e| to_py(e.as_ref()))?;
+        let model = model.map_err(arthro_error)?;
         Ok(Self {
             description: format!("preset {name:?}, {}", law_text(law_name, modulus, poisson)),
             model,
@@ -238,34 +245,25 @@ impl PyContactModel {
         let unit: LengthUnit = units.parse().map_err(|e| to_py(&e))?;
         let law_name = law;
         let law = self::law(law, modulus, poisson)?;
-        let built = py.detach(
-            || -> Result<_, (String, Box<dyn std::error::Error + Send + Sync>)> {
-                let opts = StlOptions::new(unit);
-                let what = |w: String| move |e: Box<dyn std::error::Error + Send + Sync>| (w, e);
-                let (f, _) = read_stl(&femur, &opts).map_err(|e| {
-                    what(format!("reading the femur {}", femur.display()))(e.into())
-                })?;
-                let (i, _) = read_stl(&insert, &opts).map_err(|e| {
-                    what(format!("reading the insert {}", insert.display()))(e.into())
-                })?;
-                let mut layer = InsertLayer::new(&i, Thickness::Uniform(thickness))
-                    .map_err(|e| what(format!("insert {}", insert.display()))(e.into()))?;
-                let flipped = layer.orient_toward(&Vector3::z());
-                let surface = FemoralSurface::new(&f)
-                    .map_err(|e| what(format!("femur {}", femur.display()))(e.into()))?;
-                let model = ContactModel::new(layer, surface, law)
-                    .with_options(ContactOptions {
-                        window,
-                        ..ContactOptions::default()
-                    })
-                    .map_err(|e| what("contact options".into())(e.into()))?;
-                Ok((model, flipped))
-            },
-        );
-        let (model, flipped) = built.map_err(|(what, e)| {
-            let inner = to_py(e.as_ref());
-            arthro_error(format!("{what}: {}", inner.value(py)))
-        })?;
+        let built = py.detach(|| -> Result<_, String> {
+            let opts = StlOptions::new(unit);
+            let (f, _) =
+                read_stl(&femur, &opts).map_err(|e| in_context("reading the femur", &femur, &e))?;
+            let (i, _) = read_stl(&insert, &opts)
+                .map_err(|e| in_context("reading the insert", &insert, &e))?;
+            let mut layer = InsertLayer::new(&i, Thickness::Uniform(thickness))
+                .map_err(|e| in_context("insert", &insert, &e))?;
+            let flipped = layer.orient_toward(&Vector3::z());
+            let surface = FemoralSurface::new(&f).map_err(|e| in_context("femur", &femur, &e))?;
+            let model = ContactModel::new(layer, surface, law)
+                .with_options(ContactOptions {
+                    window,
+                    ..ContactOptions::default()
+                })
+                .map_err(|e| message(&e))?;
+            Ok((model, flipped))
+        });
+        let (model, flipped) = built.map_err(arthro_error)?;
         if flipped {
             PyErr::warn(
                 py,

@@ -14,6 +14,12 @@ create_exception!(
 
 /// The error and its causes, `outer: inner: innermost`, as `arthro.ArthroError`.
 pub fn to_py(err: &(dyn std::error::Error + 'static)) -> PyErr {
+    ArthroError::new_err(message(err))
+}
+
+/// The error and its causes as one message, `outer: inner: innermost` (a cause already quoted
+/// by its parent's message is not repeated).
+pub fn message(err: &(dyn std::error::Error + 'static)) -> String {
     let mut msg = err.to_string();
     let mut source = err.source();
     while let Some(s) = source {
@@ -24,7 +30,7 @@ pub fn to_py(err: &(dyn std::error::Error + 'static)) -> PyErr {
         }
         source = s.source();
     }
-    ArthroError::new_err(msg)
+    msg
 }
 
 /// An `arthro.ArthroError` with this message (for checks made in the binding itself).

@@ -21,7 +21,17 @@ mod simulate;
 
 use pyo3::prelude::*;
 
-/// The `arthro` extension module.
+/// arthro: knee contact mechanics from Python, numpy arrays in and out.
+///
+/// - Signal, equal to scipy.signal: ``butter``, ``sosfilt``, ``lfilter``, ``sosfiltfilt``,
+///   ``filtfilt``, ``welch``, ``periodogram`` (frequencies in Hz).
+/// - Contact: ``ContactModel.from_preset`` / ``from_stl`` and ``ContactModel.evaluate(pose)``
+///   -> ``ContactResult`` (poses in degrees and mm; N, N*m, mm^2, MPa).
+/// - Simulation: ``simulate(model, trial, scenario)`` -> the output channels of
+///   ``arthro simulate``, with the per-frame status.
+///
+/// Errors are raised as ``ArthroError`` (a ValueError) with the Rust message. Units and frames:
+/// docs/conventions.md (tibial implant frame of a right knee).
 #[pymodule]
 fn arthro(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
