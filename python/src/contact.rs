@@ -253,7 +253,14 @@ impl PyContactModel {
                 .map_err(|e| in_context("reading the insert", &insert, &e))?;
             let mut layer = InsertLayer::new(&i, Thickness::Uniform(thickness))
                 .map_err(|e| in_context("insert", &insert, &e))?;
-            let flipped = layer.orient_toward(&Vector3::z());
+            let o = layer.orient_toward(&Vector3::z());
+            if o.conflicts > 0 {
+                return Err(format!(
+                    "insert {}: the winding cannot be made consistent across {} shared edge(s) (a non-orientable surface); repair the mesh",
+                    insert.display(),
+                    o.conflicts
+                ));
+            }
             let surface = FemoralSurface::new(&f).map_err(|e| in_context("femur", &femur, &e))?;
             let model = ContactModel::new(layer, surface, law)
                 .with_options(ContactOptions {
@@ -261,10 +268,23 @@ impl PyContactModel {
                     ..ContactOptions::default()
                 })
                 .map_err(|e| message(&e))?;
-            Ok((model, flipped))
+            Ok((model, o))
         });
-        let (model, flipped) = built.map_err(arthro_error)?;
-        if flipped {
+        let (model, o) = built.map_err(arthro_error)?;
+        if o.rewound > 0 {
+            PyErr::warn(
+                py,
+                &py.get_type::<PyUserWarning>(),
+                &std::ffi::CString::new(format!(
+                    "{} triangle(s) of {} were wound against their neighbours; turned to agree with them",
+                    o.rewound,
+                    insert.display()
+                ))
+                .unwrap_or_default(),
+                1,
+            )?;
+        }
+        if o.flipped > o.rewound {
             PyErr::warn(
                 py,
                 &py.get_type::<PyUserWarning>(),
@@ -389,13 +409,13 @@ impl PyContactResult {
     /// Contact force on the tibial component, N, shape (3,).
     #[getter(force_N)]
     fn force_n<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &self.r.force)
+        vec3(py, &self.r.wrench.force)
     }
 
     /// Contact moment on the tibial component about the tibial origin, N*m, shape (3,).
     #[getter(moment_Nm)]
     fn moment_nm<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        vec3(py, &(self.r.moment / 1000.0))
+        vec3(py, &(self.r.wrench.moment / 1000.0))
     }
 
     /// Centre of pressure of the whole insert, mm, shape (3,); None without contact.
@@ -465,8 +485,8 @@ impl PyContactResult {
     fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
         let r = &self.r;
-        d.set_item("force_N", vec3(py, &r.force))?;
-        d.set_item("moment_Nm", vec3(py, &(r.moment / 1000.0)))?;
+        d.set_item("force_N", vec3(py, &r.wrench.force))?;
+        d.set_item("moment_Nm", vec3(py, &(r.wrench.moment / 1000.0)))?;
         d.set_item("cop_mm", point(py, &r.total.cop))?;
         d.set_item("cop_medial_mm", point(py, &r.medial.cop))?;
         d.set_item("cop_lateral_mm", point(py, &r.lateral.cop))?;
