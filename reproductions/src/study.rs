@@ -47,19 +47,20 @@ pub fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
     }
 }
 
-/// A white SVG canvas of `size` pixels at `path` with `title` on top (20 px sans-serif): the
-/// drawing area below the title. `file` names the figure in errors.
+/// A white SVG canvas of `size` pixels drawing into `svg` with `title` on top (20 px
+/// sans-serif): the drawing area below the title. `file` names the figure in errors; once the
+/// figure is presented, write `svg` with [`write_file`].
 ///
 /// # Errors
 /// [`Error::Plot`] if the backend cannot draw.
 pub fn titled_canvas<'a>(
-    path: &'a Path,
+    svg: &'a mut String,
     size: (u32, u32),
     title: &str,
     file: &str,
 ) -> Result<DrawingArea<SVGBackend<'a>, Shift>, Error> {
     let e = plot_error(file);
-    let root = SVGBackend::new(path, size).into_drawing_area();
+    let root = svg_canvas(svg, size);
     root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
     root.titled(title, ("sans-serif", 20))
         .map_err(|x| e(x.to_string()))
@@ -68,6 +69,13 @@ pub fn titled_canvas<'a>(
 /// The word for a claim checked against our numbers: `holds` or `does not hold`.
 pub fn verdict(holds: bool) -> &'static str {
     if holds { "holds" } else { "does not hold" }
+}
+
+/// An SVG canvas of `size` pixels drawing into `svg` (a figure is drawn into memory
+/// and written with [`write_file`] once complete, so a failed or interrupted run never leaves
+/// half a figure, and an output that is not a regular file is refused as for the tables).
+pub fn svg_canvas(svg: &mut String, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, Shift> {
+    SVGBackend::with_string(svg, size).into_drawing_area()
 }
 
 /// Writes `text` to `out/name` atomically (arthro-data's [`arthro::data::write_text_atomic`]),
@@ -106,5 +114,31 @@ mod tests {
         let e = write_file(dir.path(), "d.csv", "x").unwrap_err();
         assert!(e.to_string().contains("d.csv"), "{e}");
         assert!(dir.path().join("d.csv").is_dir());
+    }
+
+    #[test]
+    fn a_figure_is_drawn_in_memory_and_written_whole_or_not_at_all() {
+        let mut svg = String::new();
+        {
+            let root = titled_canvas(&mut svg, (120, 80), "t", "f.svg").unwrap();
+            root.present().unwrap();
+        }
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{svg}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        // A symbolic link at the figure's path is refused and left as it is.
+        let target = dir.path().join("elsewhere.svg");
+        std::fs::write(&target, "keep").unwrap();
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::symlink(&target, dir.path().join("f.svg")).unwrap();
+            assert!(write_file(dir.path(), "f.svg", &svg).is_err());
+            assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
+            std::fs::remove_file(dir.path().join("f.svg")).unwrap();
+        }
+        let p = write_file(dir.path(), "f.svg", &svg).unwrap();
+        assert_eq!(std::fs::read_to_string(p).unwrap(), svg);
     }
 }

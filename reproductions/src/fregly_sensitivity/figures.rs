@@ -8,7 +8,7 @@ use plotters::prelude::*;
 
 use super::sims::{Run, SPLITS, TABLE3_DOFS, TABLE12_DOFS};
 use crate::Error;
-use crate::study::{plot_error, titled_canvas};
+use crate::study::{plot_error, titled_canvas, write_file};
 
 const SIDE_COLOURS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
 const SIDE_NAMES: [&str; 2] = ["medial", "lateral"];
@@ -63,12 +63,12 @@ fn figure(
     out: &Path,
     name: &str,
 ) -> Result<PathBuf, Error> {
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let x = cycle_pct(nominal);
     let (w, h) = (480 * layout.1 as u32, 360 * layout.0 as u32 + 40);
-    let root = titled_canvas(&path, (w, h), title, name)?;
+    let mut svg = String::new();
+    let root = titled_canvas(&mut svg, (w, h), title, name)?;
     for (pi, (area, panel)) in root.split_evenly(layout).iter().zip(panels).enumerate() {
         let bands = [band(nominal, &panel.runs, 0), band(nominal, &panel.runs, 1)];
         let top = bands
@@ -142,7 +142,8 @@ fn figure(
         }
     }
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(root);
+    write_file(out, name, &svg)
 }
 
 fn unit(label: &str) -> &'static str {

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use super::tables::{BOUND_AP_MM, BOUND_IE_DEG, COMPONENTS, Computed, unit};
 use super::{SCENARIOS, label};
 use crate::Error;
-use crate::study::{plot_error, titled_canvas};
+use crate::study::{plot_error, svg_canvas, titled_canvas, write_file};
 
 const COLOURS: [RGBColor; 3] = [
     RGBColor(31, 119, 180),
@@ -38,11 +38,11 @@ pub(crate) fn draw(c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
 
 fn figure2(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let name = "figure2_max_error.svg";
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
+    let mut svg = String::new();
     let root = titled_canvas(
-        &path,
+        &mut svg,
         (1400, 900),
         "Maximum absolute error per trial (bar: min to max over trials); grey: measurement error",
         name,
@@ -116,12 +116,12 @@ fn figure2(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
         }
     }
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(root);
+    write_file(out, name, &svg)
 }
 
 fn figure3_cop(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let name = "figure3_cop.svg";
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let (trial, time, cops) = &c.figure3;
@@ -133,7 +133,8 @@ fn figure3_cop(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let lo = all.clone().fold(f64::INFINITY, f64::min);
     let hi = all.fold(f64::NEG_INFINITY, f64::max);
     let pad = ((hi - lo) * 0.05).max(0.5);
-    let root = SVGBackend::new(&path, (900, 500)).into_drawing_area();
+    let mut svg = String::new();
+    let root = svg_canvas(&mut svg, (900, 500));
     root.fill(&WHITE).map_err(|x| e(s(&x)))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -171,12 +172,13 @@ fn figure3_cop(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
         .draw()
         .map_err(|x| e(s(&x)))?;
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(chart);
+    drop(root);
+    write_file(out, name, &svg)
 }
 
 fn figure3_psd(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let name = "figure3_psd.svg";
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let trial = &c.figure3.0;
@@ -206,7 +208,8 @@ fn figure3_psd(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
         .map(|p| p.1)
         .fold(f64::NEG_INFINITY, f64::max)
         .max(y_lo * 10.0);
-    let root = SVGBackend::new(&path, (900, 500)).into_drawing_area();
+    let mut svg = String::new();
+    let root = svg_canvas(&mut svg, (900, 500));
     root.fill(&WHITE).map_err(|x| e(s(&x)))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(
@@ -250,5 +253,7 @@ fn figure3_psd(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
         .draw()
         .map_err(|x| e(s(&x)))?;
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(chart);
+    drop(root);
+    write_file(out, name, &svg)
 }

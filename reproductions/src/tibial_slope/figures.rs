@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use super::run::{Batch, Series};
 use super::tables::{Computed, OUTPUTS};
 use crate::Error;
-use crate::study::{plot_error, titled_canvas};
+use crate::study::{plot_error, titled_canvas, write_file};
 
 type Pick = fn(&Series) -> &[f64];
 
@@ -111,12 +111,12 @@ fn grid(
     title: &str,
     rows: &[(&str, Pick)],
 ) -> Result<PathBuf, Error> {
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
     let cols = b.activities.len().max(1);
+    let mut svg = String::new();
     let root = titled_canvas(
-        &path,
+        &mut svg,
         (700 * cols as u32, 330 * rows.len() as u32 + 40),
         title,
         name,
@@ -178,16 +178,18 @@ fn grid(
         }
     }
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(panels);
+    drop(root);
+    write_file(out, name, &svg)
 }
 
 fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
     let name = "sweep_summary.svg";
-    let path = out.join(name);
     let e = plot_error(name);
     let s = |x: &dyn std::fmt::Display| x.to_string();
+    let mut svg = String::new();
     let root = titled_canvas(
-        &path,
+        &mut svg,
         (1500, 800),
         "Outputs of sweep.csv against the posterior tibial slope",
         name,
@@ -247,5 +249,6 @@ fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
         }
     }
     root.present().map_err(|x| e(s(&x)))?;
-    Ok(out.join(name))
+    drop(root);
+    write_file(out, name, &svg)
 }
