@@ -85,10 +85,13 @@ impl<L: PressureLaw> JointModel<L> {
 
     /// The contact of a femoral surface (femoral frame, mm) on an insert bearing surface
     /// (tibial frame, mm) with a uniform layer `thickness_mm` thick; the insert normals are
-    /// turned toward `+z` (the femur) if they point down. Compartments: medial for `x < 0`.
+    /// turned toward `+z` (the femur) if they point down, and triangles wound against their
+    /// neighbours are turned to agree with them. Compartments: medial for `x < 0`.
     ///
     /// # Errors
-    /// [`ScenarioError::Contact`] if arthro-contact refuses the meshes or the thickness.
+    /// [`ScenarioError::Contact`] if arthro-contact refuses the meshes or the thickness;
+    /// [`ScenarioError::Model`] for an insert whose winding cannot be made consistent (a
+    /// one-sided surface, whose springs would pull on the femur somewhere).
     pub fn from_meshes(
         femur: &TriMesh,
         insert: &TriMesh,
@@ -97,7 +100,16 @@ impl<L: PressureLaw> JointModel<L> {
     ) -> Result<Self, ScenarioError> {
         let mut layer = InsertLayer::new(insert, Thickness::Uniform(thickness_mm))
             .map_err(|e| contact_error("insert layer", e))?;
-        layer.orient_toward(&Vector3::z());
+        let orientation = layer.orient_toward(&Vector3::z());
+        if orientation.conflicts > 0 {
+            return Err(ScenarioError::Model {
+                at: "insert layer".to_string(),
+                message: format!(
+                    "the winding cannot be made consistent across {} shared edge(s) (a non-orientable surface); repair the mesh",
+                    orientation.conflicts
+                ),
+            });
+        }
         let surface =
             FemoralSurface::new(femur).map_err(|e| contact_error("femoral surface", e))?;
         Ok(Self::new(ContactModel::new(layer, surface, law)))
@@ -184,5 +196,31 @@ mod tests {
             .expect("of arthro-contact's type");
         assert!(contact.to_string().contains("window"), "{contact}");
         assert!(err.to_string().contains("contact options"), "{err}");
+    }
+
+    /// The five-triangle Moebius strip (triangles i, i+1, i+2 mod 5: an odd cycle of strips, so
+    /// one-sided), on a pentagon with alternating heights so that no triangle is degenerate.
+    fn moebius() -> TriMesh {
+        let vertices = (0..5)
+            .map(|i| {
+                let t = std::f64::consts::TAU * f64::from(i) / 5.0;
+                nalgebra::Point3::new(20.0 * t.cos(), 20.0 * t.sin(), [0.0, 6.0][i as usize % 2])
+            })
+            .collect();
+        let triangles = (0..5u32).map(|i| [i, (i + 1) % 5, (i + 2) % 5]).collect();
+        TriMesh::new(vertices, triangles).unwrap()
+    }
+
+    #[test]
+    fn a_one_sided_insert_is_refused() {
+        let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(3.0))
+            .expect("coarse preset builds");
+        let law = LinearLaw::new(463.0, 0.46).unwrap();
+        let err = JointModel::from_meshes(implant.femur(), &moebius(), 6.0, law)
+            .err()
+            .expect("a Moebius strip is not a usable insert");
+        assert!(err.to_string().contains("non-orientable"), "{err}");
+        // The same call on the preset's own insert builds.
+        assert!(JointModel::from_meshes(implant.femur(), implant.insert(), 6.0, law).is_ok());
     }
 }
