@@ -216,9 +216,9 @@ mod tests {
         let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(3.0))
             .expect("coarse preset builds");
         let law = LinearLaw::new(463.0, 0.46).unwrap();
-        let err = JointModel::from_meshes(implant.femur(), &moebius(), 6.0, law)
-            .err()
-            .expect("a Moebius strip is not a usable insert");
+        let Err(err) = JointModel::from_meshes(implant.femur(), &moebius(), 6.0, law) else {
+            panic!("a Moebius strip is not a usable insert");
+        };
         assert!(err.to_string().contains("non-orientable"), "{err}");
         // The same call on the preset's own insert builds.
         assert!(JointModel::from_meshes(implant.femur(), implant.insert(), 6.0, law).is_ok());
