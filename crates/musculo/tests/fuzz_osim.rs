@@ -1,0 +1,176 @@
+//! Property-based fuzzing of the `.osim` reader: random bytes, byte-mutated models and models
+//! with their elements' text swapped for hostile values never panic; whatever the reader
+//! accepts poses at its default coordinates without a panic.
+//!
+//! CI runs proptest's default 256 cases per property; the documented long run is
+//! `PROPTEST_CASES=100000 cargo test --release -p arthro-musculo --test fuzz_osim`
+//! (docs/conventions.md, "Input rules"). The lenhart2015 property reads an 860 kB model per
+//! case, so it runs a tenth of the cases.
+
+use std::path::Path;
+
+use arthro_musculo::{Kinematics, parse_model};
+use proptest::prelude::*;
+
+/// A small model with a pin joint, a body, a muscle path and a ligament: every section the
+/// reader dispatches on, so that mutations reach each of them.
+const SMALL: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
+<OpenSimDocument Version="40000"><Model name="arm">
+  <gravity>0 -9.80665 0</gravity>
+  <BodySet><objects>
+    <Body name="forearm"><mass>1</mass><mass_center>0 -0.2 0</mass_center>
+      <inertia>0.01 0.001 0.01 0 0 0</inertia>
+      <WrapObjectSet><objects>
+        <WrapCylinder name="cyl"><xyz_body_rotation>0 0 0</xyz_body_rotation>
+          <translation>0 0 0</translation><radius>0.02</radius><length>0.1</length>
+          <quadrant>+x</quadrant></WrapCylinder>
+      </objects></WrapObjectSet></Body>
+  </objects></BodySet>
+  <JointSet><objects>
+    <PinJoint name="elbow">
+      <socket_parent_frame>/ground</socket_parent_frame>
+      <socket_child_frame>/bodyset/forearm</socket_child_frame>
+      <coordinates><Coordinate name="flex"><default_value>0.3</default_value>
+        <range>0 2.5</range></Coordinate></coordinates>
+    </PinJoint>
+  </objects></JointSet>
+  <ForceSet><objects>
+    <Millard2012EquilibriumMuscle name="m">
+      <GeometryPath name="path"><PathPointSet><objects>
+        <PathPoint name="p1"><socket_parent_frame>/ground</socket_parent_frame>
+          <location>0.05 0.1 0</location></PathPoint>
+        <PathPoint name="p2"><socket_parent_frame>/bodyset/forearm</socket_parent_frame>
+          <location>0.03 -0.1 0</location></PathPoint>
+      </objects></PathPointSet>
+      <PathWrapSet><objects><PathWrap name="w"><wrap_object>cyl</wrap_object></PathWrap>
+      </objects></PathWrapSet></GeometryPath>
+      <max_isometric_force>500</max_isometric_force><optimal_fiber_length>0.1</optimal_fiber_length>
+      <tendon_slack_length>0.2</tendon_slack_length><pennation_angle_at_optimal>0.1</pennation_angle_at_optimal>
+    </Millard2012EquilibriumMuscle>
+    <Blankevoort1991Ligament name="lig">
+      <GeometryPath name="path"><PathPointSet><objects>
+        <PathPoint name="a"><socket_parent_frame>/ground</socket_parent_frame>
+          <location>0 0.01 0</location></PathPoint>
+        <PathPoint name="b"><socket_parent_frame>/bodyset/forearm</socket_parent_frame>
+          <location>0 -0.01 0</location></PathPoint>
+      </objects></PathPointSet></GeometryPath>
+      <linear_stiffness>1000</linear_stiffness><slack_length>0.02</slack_length>
+    </Blankevoort1991Ligament>
+  </objects></ForceSet>
+</Model></OpenSimDocument>
+"#;
+
+fn mutate(mut bytes: Vec<u8>, edits: &[(u8, usize, u8)]) -> Vec<u8> {
+    for &(kind, pos, b) in edits {
+        let n = bytes.len();
+        let at = if n == 0 { 0 } else { pos % (n + 1) };
+        match kind % 4 {
+            0 if at < n => bytes[at] = b,
+            1 => bytes.insert(at, b),
+            2 if at < n => {
+                bytes.remove(at);
+            }
+            3 => bytes.truncate(at),
+            _ => {}
+        }
+    }
+    bytes
+}
+
+/// Values that have broken numeric readers: non-finite, overflowing, empty, wrong arity.
+const HOSTILE: [&str; 10] = [
+    "nan",
+    "inf",
+    "-1e400",
+    "",
+    "1 2",
+    "0 0 0 0 0 0 0",
+    "-0",
+    "1e-320",
+    "x",
+    "/bodyset/nowhere",
+];
+
+/// Replaces the text of the `k`-th element (counted over `>text<` runs) by `value`.
+fn swap_text(xml: &str, k: usize, value: &str) -> String {
+    let runs: Vec<(usize, usize)> = xml
+        .match_indices('>')
+        .filter_map(|(i, _)| {
+            let rest = &xml[i + 1..];
+            let end = rest.find('<')?;
+            (end > 0 && !rest[..end].trim().is_empty()).then_some((i + 1, i + 1 + end))
+        })
+        .collect();
+    if runs.is_empty() {
+        return xml.to_string();
+    }
+    let (a, b) = runs[k % runs.len()];
+    format!("{}{}{}", &xml[..a], value, &xml[b..])
+}
+
+fn read_and_pose(text: &str) {
+    if let Ok(model) = parse_model(text, Path::new("fuzz.osim")) {
+        let q: Vec<f64> = model.coordinates.iter().map(|c| c.default_value).collect();
+        let _ = Kinematics::new(&model, &q);
+    }
+}
+
+fn lenhart() -> Option<String> {
+    let here = Path::new(env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(here.join("data/lenhart2015/lenhart2015.osim")).ok()
+}
+
+proptest! {
+    #[test]
+    fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2048)) {
+        if let Ok(text) = std::str::from_utf8(&bytes) {
+            read_and_pose(text);
+        }
+    }
+
+    #[test]
+    fn mutated_models_never_panic(
+        edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..12),
+    ) {
+        let bytes = mutate(SMALL.as_bytes().to_vec(), &edits);
+        if let Ok(text) = std::str::from_utf8(&bytes) {
+            read_and_pose(text);
+        }
+    }
+
+    #[test]
+    fn hostile_values_never_panic(
+        swaps in proptest::collection::vec((any::<usize>(), 0..HOSTILE.len()), 1..4),
+    ) {
+        let mut text = SMALL.to_string();
+        for (k, v) in swaps {
+            text = swap_text(&text, k, HOSTILE[v]);
+        }
+        read_and_pose(&text);
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: ProptestConfig::default().cases / 10,
+        ..ProptestConfig::default()
+    })]
+
+    #[test]
+    fn hostile_values_in_lenhart2015_never_panic(k in any::<usize>(), v in 0..HOSTILE.len()) {
+        let Some(text) = lenhart() else { return Ok(()) };
+        read_and_pose(&swap_text(&text, k, HOSTILE[v]));
+    }
+}
+
+#[test]
+fn the_unmutated_seed_reads() {
+    let model = parse_model(SMALL, Path::new("small.osim")).expect("the seed is a valid model");
+    // The ground is body 0, then the model's own bodies.
+    assert_eq!((model.bodies.len(), model.coordinates.len()), (2, 1));
+    assert_eq!((model.muscles.len(), model.ligaments.len()), (1, 1));
+    assert!(
+        lenhart().is_some(),
+        "the project's copy of lenhart2015 is missing"
+    );
+}
