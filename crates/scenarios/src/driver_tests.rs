@@ -429,6 +429,23 @@ fn a_deeply_interpenetrating_first_start_is_seated_and_converges() {
 }
 
 #[test]
+fn a_start_deeper_than_twice_the_window_is_seated_from_higher_up() {
+    // 7 mm into the dish: the contact pass refuses the start and the first lift by the 3 mm
+    // window (still 4 mm deep, deeper than the window); seating resumes from 6 and 12 mm above
+    // and load control then finds every frame's equilibrium (it failed before those lifts).
+    let mut trial = loads_trial();
+    trial.values_mut(C::Si.name()).unwrap()[0] = implant().contact_height_mm() - 7.0;
+    let sim = simulate_trial(&model(), &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    assert!(sim.all_converged(), "{:?}", sim.failures());
+    let axial = sim.output.values(channels::FORCE_AXIAL).unwrap();
+    let applied = loads_trial();
+    let applied = applied.canonical(C::ForceSi).unwrap();
+    for (f, a) in axial.iter().zip(applied) {
+        assert!((f + a).abs() < 1e-2, "{f} vs {a}");
+    }
+}
+
+#[test]
 fn a_frame_report_reads_as_documented() {
     // The format of the Display doc comment (and of `arthro simulate`'s failure lines).
     let report = FrameReport {

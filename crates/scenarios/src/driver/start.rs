@@ -58,10 +58,21 @@ fn seated<M: crate::solver::JointForceModel + ?Sized>(
     // From the start itself, then lifted clear of the insert: an element deeper than the contact
     // search window sees no surface, so from very deep starts the energy is no guide; from above,
     // the femur descends at the step bound until the contact carries the load.
-    let mut lifted = *start;
-    lifted.si += SEAT_LIFT_MM;
+    // A start deeper than twice the window (a trial's kinematics on a component they were not
+    // measured on) stays too deep for the contact pass after the first lift, so the lift doubles
+    // until the femur starts clear of the insert.
+    let lifted = |mm: f64| {
+        let mut q = *start;
+        q.si += mm;
+        q
+    };
     let mut spent = 0;
-    for from in [*start, lifted] {
+    for from in [
+        *start,
+        lifted(SEAT_LIFT_MM),
+        lifted(2.0 * SEAT_LIFT_MM),
+        lifted(4.0 * SEAT_LIFT_MM),
+    ] {
         // A seating attempt the model cannot evaluate is one that failed.
         let Ok(sol) = solve_frame(model, &si_only, &from, options) else {
             continue;
@@ -80,7 +91,7 @@ const SEAT_LIFT_MM: f64 = 3.0;
 
 /// Solves one frame from each of `first` and `others` in turn until one converges, and finally
 /// from the last start *seated* (SI alone solved under its load with every other unknown held,
-/// from that start and from 3 mm above it), then the full frame from there: the driver's start
+/// from that start and from 3, 6 and 12 mm above it), then the full frame from there: the driver's start
 /// strategy (module documentation), for callers that run their own frame loop. The returned
 /// [`FrameSolution::iterations`] count every attempt; if none converges, the solution from the
 /// last start is returned with its status.
