@@ -213,6 +213,10 @@ impl Job {
         );
         let simulations = 1 + runs.len();
         let wall_seconds = started.elapsed().as_secs_f64();
+        files.push(crate::study::write_claims(
+            &self.out,
+            &super::report::conclusions(&computed),
+        )?);
         let report = render(&computed, &summary, &failures, &batches, wall_seconds);
         files.push(crate::study::write_file(&self.out, "report.md", &report)?);
         Ok(Outcome {

@@ -120,10 +120,32 @@ fn row<'a>(t: &'a Tables, table: usize, case: &str) -> Option<&'a [f64; 3]> {
         .and_then(|r| r.values.as_ref())
 }
 
-use crate::study::verdict;
+use crate::study::{Claim, ClaimCounts, Judged, within_factor};
 
-/// Claim rows: (claim, paper, ours, verdict).
-fn conclusions(t: &Tables) -> Vec<[String; 4]> {
+fn claim(
+    claim: String,
+    paper: String,
+    ours: String,
+    direction: bool,
+    magnitude: Option<bool>,
+    threshold: String,
+) -> Claim {
+    Claim {
+        claim,
+        paper,
+        ours,
+        direction: direction.into(),
+        magnitude: Judged::from_test(magnitude),
+        threshold,
+        // No claim of the paper follows from the scenario definitions alone: every one compares
+        // perturbed with nominal simulations.
+        by_construction: false,
+    }
+}
+
+/// Every conclusion of papers.md B judged against our tables, in direction and in magnitude.
+pub(crate) fn conclusions(t: &Tables) -> Vec<Claim> {
+    let x2 = |ours: f64, paper: f64| within_factor(ours, paper, 2.0);
     let mut out = Vec::new();
     for table in [1, 2] {
         for (q, qname) in ["force", "pressure", "area"].iter().enumerate() {
@@ -143,7 +165,7 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                 .iter()
                 .map(|c| p(c))
                 .fold(f64::NEG_INFINITY, f64::max);
-            out.push([
+            out.push(claim(
                 format!("Table {table} {qname}: SI and VV change more than AP, ML, IE, FE"),
                 format!(
                     "SI {:.1}, VV {:.1}; others at most {:.1}",
@@ -155,8 +177,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                     "SI {:.1}, VV {:.1}; others at most {:.1} ({})",
                     si, vv, others.1, others.0
                 ),
-                verdict(si.min(vv) > others.1).into(),
-            ]);
+                si.min(vv) > others.1,
+                Some(x2(si, p("SI")) && x2(vv, p("VV"))),
+                format!("SI and VV within x2 of {:.1} and {:.1}", p("SI"), p("VV")),
+            ));
         }
     }
     // Lift-off in analysis 2: every DOF but ML.
@@ -174,7 +198,7 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
     let same = TABLE12_DOFS
         .iter()
         .all(|(c, _)| l2.contains(c) == expected.contains(c));
-    out.push([
+    out.push(claim(
         "Analysis 2: lift-off for all DOFs but ML".into(),
         expected.join(", "),
         if l2.is_empty() {
@@ -182,8 +206,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         } else {
             l2.join(", ")
         },
-        verdict(same).into(),
-    ]);
+        same,
+        None,
+        "the paper gives no number (which DOFs lift off is the direction)".into(),
+    ));
     // Load control: AP, IE, FE within a few percent.
     let t3: Vec<f64> = t.tables[2]
         .iter()
@@ -191,22 +217,28 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         .flat_map(|v| v.into_iter())
         .collect();
     let t3_max = t3.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    out.push([
+    let t3_holds = !t3.is_empty() && t3_max <= paper::LOAD_CONTROL_BOUND_PCT;
+    out.push(claim(
         format!(
             "Analysis 3: SI, VV, ML load-controlled, AP/IE/FE offsets of 0.5 change contact by <= {} %",
             paper::LOAD_CONTROL_BOUND_PCT
         ),
         "at most 2.9 %".into(),
         format!("at most {t3_max:.1} %"),
-        verdict(!t3.is_empty() && t3_max <= paper::LOAD_CONTROL_BOUND_PCT).into(),
-    ]);
+        t3_holds,
+        Some(t3_holds),
+        format!(
+            "every Table 3 cell <= {} %, the paper's bound",
+            paper::LOAD_CONTROL_BOUND_PCT
+        ),
+    ));
     for (c, _) in TABLE3_DOFS {
         let (Some(a3), Some(a2)) = (row(t, 3, c), row(t, 2, c)) else {
             continue;
         };
         let p2 = paper::value(2, c).unwrap_or([f64::NAN; 3]);
         let p3 = paper::value(3, c).unwrap_or([f64::NAN; 3]);
-        out.push([
+        out.push(claim(
             format!("{c}: load control (Table 3) changes contact less than prescribing all DOFs (Table 2)"),
             format!(
                 "{:.1}/{:.1}/{:.1} vs {:.1}/{:.1}/{:.1}",
@@ -216,11 +248,16 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                 "{:.1}/{:.1}/{:.1} vs {:.1}/{:.1}/{:.1}",
                 a3[0], a3[1], a3[2], a2[0], a2[1], a2[2]
             ),
-            verdict((0..3).all(|q| a3[q] < a2[q])).into(),
-        ]);
+            (0..3).all(|q| a3[q] < a2[q]),
+            Some(x2(a3[0], p3[0])),
+            format!(
+                "Table 3 force within x2 of {:.1} % (force only: Table 3 has a pressure cell of 0.0, which admits no ratio)",
+                p3[0]
+            ),
+        ));
     }
     let l3 = lifted(3);
-    out.push([
+    out.push(claim(
         "Analysis 3: no lift-off".into(),
         "none".into(),
         if l3.is_empty() {
@@ -228,8 +265,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         } else {
             l3.join(", ")
         },
-        verdict(l3.is_empty()).into(),
-    ]);
+        l3.is_empty(),
+        Some(l3.is_empty()),
+        "no lift-off, as the paper states".into(),
+    ));
     let t4_min = t.tables[3]
         .iter()
         .filter_map(|r| r.values.map(|v| v[0]))
@@ -238,12 +277,18 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         .iter()
         .filter_map(|r| r.values.map(|v| v[0]))
         .fold(f64::NEG_INFINITY, f64::max);
-    out.push([
+    let t4_force = |case: &str| row(t, 4, case).map_or(f64::NAN, |v| v[0]);
+    let t4_mag = paper::TABLE4
+        .iter()
+        .all(|(case, p)| x2(t4_force(case), p[0]));
+    out.push(claim(
         "Analysis 4: a constant ML split changes the force more than the AP/IE/FE offsets under load control".into(),
         "16.1 and 35.8 % vs at most 2.9 %".into(),
         format!("at least {t4_min:.1} % vs at most {t3_force:.1} %"),
-        verdict(t4_min.is_finite() && t3_force.is_finite() && t4_min > t3_force).into(),
-    ]);
+        t4_min.is_finite() && t3_force.is_finite() && t4_min > t3_force,
+        Some(t4_mag),
+        "Table 4 forces within x2 of 16.1 % (50-50) and 35.8 % (70-30)".into(),
+    ));
     out
 }
 
@@ -274,14 +319,33 @@ pub(crate) fn render(
             failures.len()
         );
     }
-    out.push_str("## Claims\n\n| claim (paper) | paper | ours | verdict |\n|---|---|---|---|\n");
-    for [c, p, o, v] in conclusions(t) {
-        let _ = writeln!(out, "| {c} | {p} | {o} | {v} |");
+    let claims = conclusions(t);
+    let _ = writeln!(
+        out,
+        "## Claims\n\n{}\n",
+        ClaimCounts::of(&claims).sentence()
+    );
+    out.push_str(
+        "| claim (paper) | paper | ours | direction | magnitude (test) |\n|---|---|---|---|---|\n",
+    );
+    for k in &claims {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} ({}) |",
+            k.claim,
+            k.paper,
+            k.ours,
+            k.direction.word(),
+            k.magnitude.word(),
+            k.threshold
+        );
     }
     out.push_str(
-        "\nVerdicts are about direction (which DOFs change contact most, whether load control \
-         shrinks the changes), as the paper states its conclusions; the absolute values depend on \
-         the implant, the patient's loads and the nominal contact, none of which we have.\n\n",
+        "\nDirection: which DOFs change contact most, whether load control shrinks the changes, \
+         as the paper states its conclusions. Judged: our % change within a factor 2 of the \
+         paper's, or the paper's bound; the absolute values depend on the implant, the patient's \
+         loads and the nominal contact, none of which we have. No claim holds by construction: \
+         each compares perturbed with nominal simulations.\n\n",
     );
 
     out.push_str("## Inputs\n\n");

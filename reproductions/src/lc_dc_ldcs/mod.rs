@@ -338,6 +338,10 @@ pub fn run_study(
     let computed = tables::compute(&main, &extra, options)?;
     let mut files = tables::write(&computed, out)?;
     files.extend(figures::draw(&computed, out)?);
+    files.push(crate::study::write_claims(
+        out,
+        &report::claims(&computed).0,
+    )?);
     let report = report::render(&computed, &main, implant, options, &all_failures);
     files.push(crate::study::write_file(out, "report.md", &report)?);
     Ok(Outcome {

@@ -17,7 +17,7 @@ fn row(c: C) -> usize {
     COMPONENTS.iter().position(|x| *x == c).unwrap_or_default()
 }
 
-use crate::study::verdict;
+use crate::study::{Claim, ClaimCounts, Judged, within_factor};
 
 /// Largest per-trial maximum error of `scenario` over the components of `unit`.
 fn worst_max(c: &Computed, scenario: usize, unit: &str) -> (f64, &'static str) {
@@ -55,6 +55,244 @@ fn mean_jitter(c: &Computed, scenario: usize) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
 }
 
+/// Every claim of papers.md A judged against the tables, and the mean jitter indices (mm) of
+/// LC, DC and LDCS that claims 14 and 15 rest on.
+pub(crate) fn claims(c: &Computed) -> (Vec<Claim>, [f64; 3]) {
+    let r = |comp: C, s: usize| c.rmse[row(comp)][s];
+    let x2 = |ours: f64, paper: f64| within_factor(ours, paper, 2.0);
+    let mut v = Vec::new();
+    #[allow(clippy::too_many_arguments)]
+    fn push(
+        v: &mut Vec<Claim>,
+        claim: &str,
+        paper: &str,
+        ours: String,
+        direction: bool,
+        magnitude: Option<bool>,
+        threshold: &str,
+        by_construction: bool,
+    ) {
+        v.push(Claim {
+            claim: claim.into(),
+            paper: paper.into(),
+            ours,
+            direction: direction.into(),
+            magnitude: Judged::from_test(magnitude),
+            threshold: threshold.into(),
+            by_construction,
+        });
+    }
+
+    let (lc_mm, lc_mm_c) = worst_max(c, LC, "mm");
+    let (lc_deg, lc_deg_c) = worst_max(c, LC, "deg");
+    push(
+        &mut v,
+        "LC: large kinematic maximum errors",
+        "up to 7 mm and 14 deg",
+        format!("up to {lc_mm:.2} mm ({lc_mm_c}) and {lc_deg:.2} deg ({lc_deg_c})"),
+        lc_mm > 1.0 && lc_deg > 1.0,
+        Some(x2(lc_mm, 7.0) && x2(lc_deg, 14.0)),
+        "within x2 of 7 mm and of 14 deg",
+        false,
+    );
+    push(
+        &mut v,
+        "LC: kinematic RMSE above 1 mm / 1 deg (AP, IE)",
+        "AP 1 mm, IE 2.5 deg",
+        format!("AP {:.2} mm, IE {:.2} deg", r(C::Ap, LC), r(C::Ie, LC)),
+        r(C::Ap, LC) > 1.0 && r(C::Ie, LC) > 1.0,
+        Some(x2(r(C::Ap, LC), 1.0) && x2(r(C::Ie, LC), 2.5)),
+        "within x2 of 1 mm and of 2.5 deg",
+        false,
+    );
+    let lc_loads_best = [C::ForceAp, C::MomentIe]
+        .iter()
+        .all(|comp| r(*comp, LC) <= r(*comp, DC));
+    push(
+        &mut v,
+        "LC: loads match (AP force, IE moment RMSE below DC's)",
+        "match",
+        format!(
+            "AP force {:.1} N (DC {:.1}), IE moment {:.2} Nm (DC {:.2})",
+            r(C::ForceAp, LC),
+            r(C::ForceAp, DC),
+            r(C::MomentIe, LC),
+            r(C::MomentIe, DC)
+        ),
+        lc_loads_best,
+        None,
+        "the paper gives no number",
+        true,
+    );
+    let dc_kin = [C::Ap, C::Ie]
+        .iter()
+        .all(|comp| r(*comp, DC) <= r(*comp, LC) && r(*comp, DC) <= r(*comp, LDCS));
+    push(
+        &mut v,
+        "DC: kinematics match (smallest AP / IE RMSE)",
+        "match",
+        format!("AP {:.3} mm, IE {:.3} deg", r(C::Ap, DC), r(C::Ie, DC)),
+        dc_kin,
+        None,
+        "the paper gives no number",
+        true,
+    );
+    let (dc_n, dc_n_c) = worst_max(c, DC, "N");
+    let (dc_nm, dc_nm_c) = worst_max(c, DC, "Nm");
+    push(
+        &mut v,
+        "DC: large load maximum errors",
+        "up to 1206 N and 29 Nm",
+        format!("up to {dc_n:.0} N ({dc_n_c}) and {dc_nm:.1} Nm ({dc_nm_c})"),
+        dc_n > worst_max(c, LC, "N").0 && dc_nm > worst_max(c, LC, "Nm").0,
+        Some(x2(dc_n, 1206.0) && x2(dc_nm, 29.0)),
+        "within x2 of 1206 N and of 29 Nm",
+        false,
+    );
+    let (dc_rn, dc_rn_c) = worst_rmse(c, DC, "N");
+    let (dc_rnm, dc_rnm_c) = worst_rmse(c, DC, "Nm");
+    push(
+        &mut v,
+        "DC: load RMSE large",
+        "up to 228 N and 9.3 Nm",
+        format!("up to {dc_rn:.0} N ({dc_rn_c}) and {dc_rnm:.2} Nm ({dc_rnm_c})"),
+        dc_rn > worst_rmse(c, LC, "N").0 && dc_rnm > worst_rmse(c, LC, "Nm").0,
+        Some(x2(dc_rn, 228.0) && x2(dc_rnm, 9.3)),
+        "within x2 of 228 N and of 9.3 Nm",
+        false,
+    );
+    let ap_ratio = r(C::ForceAp, LDCS) / r(C::ForceAp, DC);
+    push(
+        &mut v,
+        "LDCS: AP-force RMSE about a quarter of DC's",
+        "ratio 0.25 (54 N)",
+        format!("ratio {ap_ratio:.2} ({:.1} N)", r(C::ForceAp, LDCS)),
+        ap_ratio < 1.0,
+        Some(x2(ap_ratio, 0.25)),
+        "ratio within x2 of 0.25",
+        true,
+    );
+    let ie_ratio = r(C::MomentIe, LDCS) / r(C::MomentIe, DC);
+    push(
+        &mut v,
+        "LDCS: IE-moment RMSE about half of DC's",
+        "ratio 0.5 (2.7 Nm)",
+        format!("ratio {ie_ratio:.2} ({:.2} Nm)", r(C::MomentIe, LDCS)),
+        ie_ratio < 1.0,
+        Some(x2(ie_ratio, 0.5)),
+        "ratio within x2 of 0.5",
+        true,
+    );
+    let inside = c.within_ap >= 0.9 && c.within_ie >= 0.9;
+    push(
+        &mut v,
+        "LDCS: AP and IE almost always inside +-1 mm / +-1 deg",
+        "almost always",
+        format!(
+            "AP {:.1} %, IE {:.1} % of frames",
+            100.0 * c.within_ap,
+            100.0 * c.within_ie
+        ),
+        inside,
+        Some(inside),
+        "at least 90 % of frames for each (our reading of almost always)",
+        false,
+    );
+    push(
+        &mut v,
+        "LDCS: spring loads (mean +- SD), same order as the paper's",
+        "AP 15.8 +- 23.5 N, IE 1.6 +- 0.9 Nm",
+        format!(
+            "AP {:.1} +- {:.1} N, IE {:.2} +- {:.2} Nm",
+            c.spring_ap.0, c.spring_ap.1, c.spring_ie.0, c.spring_ie.1
+        ),
+        c.spring_ap.0 > 0.0 && c.spring_ie.0 > 0.0,
+        Some(x2(c.spring_ap.1, 23.5) && x2(c.spring_ie.1, 0.9)),
+        "direction: both means positive, as the paper's; magnitude: SDs within x2 of 23.5 N and of 0.9 Nm",
+        false,
+    );
+    let fe = |s| r(C::MomentFe, s);
+    push(
+        &mut v,
+        "Extension-moment RMSE about twice as large for DC as for LC and LDCS",
+        "DC / LC ~ 2, DC / LDCS ~ 2",
+        format!(
+            "DC / LC {:.2}, DC / LDCS {:.2}",
+            fe(DC) / fe(LC),
+            fe(DC) / fe(LDCS)
+        ),
+        fe(DC) > fe(LC) && fe(DC) > fe(LDCS),
+        Some(x2(fe(DC) / fe(LC), 2.0) && x2(fe(DC) / fe(LDCS), 2.0)),
+        "both ratios within x2 of 2",
+        false,
+    );
+    let above5 = fe(LC) > 5.0 && fe(DC) > 5.0 && fe(LDCS) > 5.0;
+    push(
+        &mut v,
+        "Extension-moment RMSE above 5 Nm for all three",
+        "> 5 Nm",
+        format!(
+            "LC {:.2}, DC {:.2}, LDCS {:.2} Nm",
+            fe(LC),
+            fe(DC),
+            fe(LDCS)
+        ),
+        above5,
+        Some(above5),
+        "each above 5 Nm, the paper's bound",
+        false,
+    );
+    match c.cop_range_walking {
+        Some(range) => push(
+            &mut v,
+            "AP CoP varies by up to 20 mm in DC (level walking), more than in LC and LDCS",
+            "up to 20 mm",
+            format!(
+                "DC {:.1} mm (LC {:.1}, LDCS {:.1})",
+                range[DC], range[LC], range[LDCS]
+            ),
+            range[DC] >= range[LC] && range[DC] >= range[LDCS],
+            Some(x2(range[DC], 20.0)),
+            "DC's range within x2 of 20 mm",
+            false,
+        ),
+        None => push(
+            &mut v,
+            "AP CoP range in DC (level walking)",
+            "up to 20 mm",
+            "no level-walking trial".into(),
+            false,
+            Some(false),
+            "DC's range within x2 of 20 mm",
+            false,
+        ),
+    }
+    let j = [0, 1, 2].map(|s| mean_jitter(c, s));
+    // The jitter index is an RMS (mm); the PSD ratio is its square.
+    let psd_ratio = |a: usize, b: usize| (j[a] / j[b]).powi(2);
+    push(
+        &mut v,
+        "High-frequency CoP PSD about 10x higher for DC than LDCS",
+        "~10x",
+        format!("{:.1}x", psd_ratio(DC, LDCS)),
+        psd_ratio(DC, LDCS) > 1.0,
+        Some(x2(psd_ratio(DC, LDCS), 10.0)),
+        "ratio within x2 of 10",
+        false,
+    );
+    push(
+        &mut v,
+        "High-frequency CoP PSD about 10x higher for LDCS than LC",
+        "~10x",
+        format!("{:.1}x", psd_ratio(LDCS, LC)),
+        psd_ratio(LDCS, LC) > 1.0,
+        Some(x2(psd_ratio(LDCS, LC), 10.0)),
+        "ratio within x2 of 10",
+        false,
+    );
+    (v, j)
+}
+
 pub(crate) fn render(
     c: &Computed,
     main: &Batch,
@@ -62,7 +300,6 @@ pub(crate) fn render(
     options: &super::StudyOptions,
     failures: &[SimulationFailure],
 ) -> String {
-    let r = |comp: C, s: usize| c.rmse[row(comp)][s];
     let mut o = String::new();
     let _ = writeln!(o, "# LDCS paper (2023): LC, DC and LDCS, reproduced\n");
     let _ = writeln!(
@@ -95,182 +332,36 @@ pub(crate) fn render(
     let frames: usize = main.timing.iter().map(|t| t.frames).sum::<usize>() / 3;
     let _ = writeln!(o, "- frames per scenario: {frames}\n");
 
+    let (claims, j) = claims(c);
     let _ = writeln!(o, "## Claims\n");
-    let _ = writeln!(o, "| # | claim (paper) | paper | ours | verdict |");
-    let _ = writeln!(o, "|---|---|---|---|---|");
-    let mut n = 0;
-    let mut claim = |o: &mut String, what: &str, paper: &str, ours: String, holds: bool| {
-        n += 1;
-        let _ = writeln!(
-            o,
-            "| {n} | {what} | {paper} | {ours} | {} |",
-            verdict(holds)
-        );
-    };
-
-    let (lc_mm, lc_mm_c) = worst_max(c, LC, "mm");
-    let (lc_deg, lc_deg_c) = worst_max(c, LC, "deg");
-    claim(
-        &mut o,
-        "LC: large kinematic maximum errors",
-        "up to 7 mm and 14 deg",
-        format!("up to {lc_mm:.2} mm ({lc_mm_c}) and {lc_deg:.2} deg ({lc_deg_c})"),
-        lc_mm > 1.0 && lc_deg > 1.0,
-    );
-    claim(
-        &mut o,
-        "LC: kinematic RMSE above 1 mm / 1 deg (AP, IE)",
-        "AP 1 mm, IE 2.5 deg",
-        format!("AP {:.2} mm, IE {:.2} deg", r(C::Ap, LC), r(C::Ie, LC)),
-        r(C::Ap, LC) > 1.0 && r(C::Ie, LC) > 1.0,
-    );
-    let lc_loads_best = [C::ForceAp, C::MomentIe]
-        .iter()
-        .all(|comp| r(*comp, LC) <= r(*comp, DC));
-    claim(
-        &mut o,
-        "LC: loads match (AP force, IE moment RMSE below DC's)",
-        "match",
-        format!(
-            "AP force {:.1} N (DC {:.1}), IE moment {:.2} Nm (DC {:.2})",
-            r(C::ForceAp, LC),
-            r(C::ForceAp, DC),
-            r(C::MomentIe, LC),
-            r(C::MomentIe, DC)
-        ),
-        lc_loads_best,
-    );
-    let dc_kin = [C::Ap, C::Ie]
-        .iter()
-        .all(|comp| r(*comp, DC) <= r(*comp, LC) && r(*comp, DC) <= r(*comp, LDCS));
-    claim(
-        &mut o,
-        "DC: kinematics match (smallest AP / IE RMSE)",
-        "match",
-        format!("AP {:.3} mm, IE {:.3} deg", r(C::Ap, DC), r(C::Ie, DC)),
-        dc_kin,
-    );
-    let (dc_n, dc_n_c) = worst_max(c, DC, "N");
-    let (dc_nm, dc_nm_c) = worst_max(c, DC, "Nm");
-    claim(
-        &mut o,
-        "DC: large load maximum errors",
-        "up to 1206 N and 29 Nm",
-        format!("up to {dc_n:.0} N ({dc_n_c}) and {dc_nm:.1} Nm ({dc_nm_c})"),
-        dc_n > worst_max(c, LC, "N").0 && dc_nm > worst_max(c, LC, "Nm").0,
-    );
-    let (dc_rn, dc_rn_c) = worst_rmse(c, DC, "N");
-    let (dc_rnm, dc_rnm_c) = worst_rmse(c, DC, "Nm");
-    claim(
-        &mut o,
-        "DC: load RMSE large",
-        "up to 228 N and 9.3 Nm",
-        format!("up to {dc_rn:.0} N ({dc_rn_c}) and {dc_rnm:.2} Nm ({dc_rnm_c})"),
-        dc_rn > worst_rmse(c, LC, "N").0 && dc_rnm > worst_rmse(c, LC, "Nm").0,
-    );
-    let ap_ratio = r(C::ForceAp, LDCS) / r(C::ForceAp, DC);
-    claim(
-        &mut o,
-        "LDCS: AP-force RMSE about a quarter of DC's",
-        "ratio 0.25 (54 N)",
-        format!("ratio {ap_ratio:.2} ({:.1} N)", r(C::ForceAp, LDCS)),
-        ap_ratio < 1.0,
-    );
-    let ie_ratio = r(C::MomentIe, LDCS) / r(C::MomentIe, DC);
-    claim(
-        &mut o,
-        "LDCS: IE-moment RMSE about half of DC's",
-        "ratio 0.5 (2.7 Nm)",
-        format!("ratio {ie_ratio:.2} ({:.2} Nm)", r(C::MomentIe, LDCS)),
-        ie_ratio < 1.0,
-    );
-    claim(
-        &mut o,
-        "LDCS: AP and IE almost always inside +-1 mm / +-1 deg",
-        "almost always",
-        format!(
-            "AP {:.1} %, IE {:.1} % of frames",
-            100.0 * c.within_ap,
-            100.0 * c.within_ie
-        ),
-        c.within_ap >= 0.9 && c.within_ie >= 0.9,
-    );
-    let within3 = |ours: f64, paper: f64| ours.abs() <= 3.0 * paper && ours.abs() >= paper / 3.0;
-    claim(
-        &mut o,
-        "LDCS: spring loads (mean +- SD), same order as the paper's",
-        "AP 15.8 +- 23.5 N, IE 1.6 +- 0.9 Nm",
-        format!(
-            "AP {:.1} +- {:.1} N, IE {:.2} +- {:.2} Nm",
-            c.spring_ap.0, c.spring_ap.1, c.spring_ie.0, c.spring_ie.1
-        ),
-        within3(c.spring_ap.1, 23.5) && within3(c.spring_ie.1, 0.9),
-    );
-    let fe = |s| r(C::MomentFe, s);
-    claim(
-        &mut o,
-        "Extension-moment RMSE about twice as large for DC as for LC and LDCS",
-        "DC / LC ~ 2, DC / LDCS ~ 2",
-        format!(
-            "DC / LC {:.2}, DC / LDCS {:.2}",
-            fe(DC) / fe(LC),
-            fe(DC) / fe(LDCS)
-        ),
-        fe(DC) > fe(LC) && fe(DC) > fe(LDCS),
-    );
-    claim(
-        &mut o,
-        "Extension-moment RMSE above 5 Nm for all three",
-        "> 5 Nm",
-        format!(
-            "LC {:.2}, DC {:.2}, LDCS {:.2} Nm",
-            fe(LC),
-            fe(DC),
-            fe(LDCS)
-        ),
-        fe(LC) > 5.0 && fe(DC) > 5.0 && fe(LDCS) > 5.0,
-    );
-    match c.cop_range_walking {
-        Some(range) => claim(
-            &mut o,
-            "AP CoP varies by up to 20 mm in DC (level walking), more than in LC and LDCS",
-            "up to 20 mm",
-            format!(
-                "DC {:.1} mm (LC {:.1}, LDCS {:.1})",
-                range[DC], range[LC], range[LDCS]
-            ),
-            range[DC] >= range[LC] && range[DC] >= range[LDCS],
-        ),
-        None => claim(
-            &mut o,
-            "AP CoP range in DC (level walking)",
-            "up to 20 mm",
-            "no level-walking trial".into(),
-            false,
-        ),
-    }
-    let j = [0, 1, 2].map(|s| mean_jitter(c, s));
-    // The jitter index is an RMS (mm); the PSD ratio is its square.
-    let psd_ratio = |a: usize, b: usize| (j[a] / j[b]).powi(2);
-    claim(
-        &mut o,
-        "High-frequency CoP PSD about 10x higher for DC than LDCS",
-        "~10x",
-        format!("{:.1}x", psd_ratio(DC, LDCS)),
-        psd_ratio(DC, LDCS) > 1.0,
-    );
-    claim(
-        &mut o,
-        "High-frequency CoP PSD about 10x higher for LDCS than LC",
-        "~10x",
-        format!("{:.1}x", psd_ratio(LDCS, LC)),
-        psd_ratio(LDCS, LC) > 1.0,
-    );
+    let _ = writeln!(o, "{}\n", ClaimCounts::of(&claims).sentence());
     let _ = writeln!(
         o,
-        "\nVerdicts are qualitative, as papers.md A asks: a claim holds when its direction \
-         holds (the named scenario is larger or smaller); the two bounds claims need 90 % of \
-         frames; the spring-load claim needs our SD within a factor 3 of the paper's. PSD \
+        "| # | claim (paper) | paper | ours | direction | magnitude (test) | by construction |"
+    );
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|");
+    for (i, k) in claims.iter().enumerate() {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} | {} ({}) | {} |",
+            i + 1,
+            k.claim,
+            k.paper,
+            k.ours,
+            k.direction.word(),
+            k.magnitude.word(),
+            k.threshold,
+            if k.by_construction { "yes" } else { "no" }
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nDirection: the named scenario is larger or smaller, as papers.md A states the claims; \
+         the bounds claims (9, 12) are judged as the paper states them, in both columns. \
+         Judged: our number within a factor 2 of the paper's where the paper gives one. \
+         By construction: LC applies the measured loads, DC prescribes the measured kinematics \
+         and LDCS lies between them, so claims 3, 4, 7 and 8 hold in direction whatever the \
+         model; they are not counted as evidence (the ratios of 7 and 8 are still shown). PSD \
          ratios are the squared ratios of the mean jitter indices (RMS of the AP CoP above \
          6 Hz, `jitter.csv`): LC {:.3} mm, DC {:.3} mm, LDCS {:.3} mm.\n",
         j[0], j[1], j[2]

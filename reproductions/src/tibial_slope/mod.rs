@@ -145,6 +145,11 @@ pub fn run_study(
     let computed = tables::compute(&batch);
     let mut files = tables::write_tables(&computed, out)?;
     files.extend(figures::draw(&batch, &computed, out)?);
+    let claims: Vec<_> = report::findings(&batch, &computed)
+        .into_iter()
+        .map(|(_, k)| k)
+        .collect();
+    files.push(crate::study::write_claims(out, &claims)?);
     let text = report::render(&batch, &computed, &bundles, implant, inputs, options);
     files.push(crate::study::write_file(out, "report.md", &text)?);
     Ok(Outcome {
