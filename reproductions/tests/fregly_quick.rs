@@ -12,6 +12,8 @@
 //! percent with where the contact falls on the element grid, which is of the size of the
 //! prescribed runs' IE and FE changes (report.md discusses it; the full mesh halves it).
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
@@ -83,7 +85,11 @@ fn quick_run_writes_every_output_and_the_papers_directions_hold() {
         );
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("| claim (paper) | paper | ours | verdict |"));
+    assert!(report.contains("| claim (paper) | paper | ours | direction | magnitude (test) |"));
+    // papers.md B: SI and VV dominate in Tables 1 and 2 (x3 quantities each), lift-off in
+    // analysis 2, the 3 % bound of analysis 3, its three DOFs against Table 2, no lift-off in
+    // analysis 3, analysis 4 against analysis 3.
+    common::assert_claims(&out, 6 + 1 + 1 + 3 + 1 + 1);
     // The paper's Table 2 SI force change beside ours.
     assert!(report.contains("1156.6"));
 

@@ -7,6 +7,8 @@
 //! model), and whose measured kinematics add a known error to AP (0.8 mm) and IE (0.8 deg),
 //! below the LDCS bounds.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
 
@@ -171,7 +173,11 @@ fn quick_run_writes_every_output_and_the_claims_hold_in_direction() {
         assert!(text.starts_with("<svg") && text.contains("<text"), "{svg}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("| # | claim (paper) | paper | ours | verdict |"));
+    assert!(report.contains(
+        "| # | claim (paper) | paper | ours | direction | magnitude (test) | by construction |"
+    ));
+    // The 15 claims of papers.md A ("Results to reproduce").
+    common::assert_claims(&out, 15);
 
     let (_, rows) = read_csv(&out.join("table2_rmse.csv"));
     assert_eq!(rows.len(), 12);

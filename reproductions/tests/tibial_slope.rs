@@ -10,6 +10,8 @@
 //! start from the nominal pose), so the other kinematic channels are zeros and the contact
 //! height.
 
+mod common;
+
 use std::f64::consts::PI;
 use std::path::Path;
 use std::process::Command;
@@ -101,7 +103,11 @@ fn quick_sweep_writes_every_output_and_the_femur_moves_posteriorly_with_slope() 
         assert!(text.starts_with("<svg") && text.contains("PTS"), "{svg}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
-    assert!(report.contains("| # | finding (papers.md C) | paper | ours | joint-level model |"));
+    assert!(report.contains(
+        "| # | finding (papers.md C) | paper | ours | direction | magnitude (test) | by construction |"
+    ));
+    // The eleven findings of papers.md C, finding 1 in two frames (1a, 1b).
+    common::assert_claims(&out, 12);
     assert!(report.contains("cannot be tested"));
 
     // Every peak axial force is compressive (F_z < 0: the femur presses on the insert).
