@@ -135,6 +135,9 @@ pub(crate) struct NominalInput {
     pub trial: Trial,
     /// Provenance for the report.
     pub provenance: String,
+    /// Whether the trial is a synthetic truth (datasets-synthetic's ultra-congruent truth
+    /// implant produced its kinematics).
+    pub synthetic_truth: bool,
 }
 
 fn is_level_walking(t: &TrialInput) -> bool {
@@ -190,6 +193,7 @@ pub(crate) fn nominal_input(
     match chosen.truth {
         Some(truth) => Ok(NominalInput {
             provenance: format!("{source}: the true (error-free) trial {name}"),
+            synthetic_truth: true,
             name,
             trial: truth,
         }),
@@ -199,6 +203,7 @@ pub(crate) fn nominal_input(
                 provenance: format!(
                     "{source}: the measured trial {name}, low-passed at 6 Hz (butter(4), zero phase)"
                 ),
+                synthetic_truth: false,
                 name,
                 trial: filtered.measured,
             })

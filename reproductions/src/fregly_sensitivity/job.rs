@@ -202,7 +202,7 @@ impl Job {
         nominal_sim.output.write_csv_atomic(&path)?;
         files.push(path);
         files.extend(figures::draw(&nominal, &runs, &self.out)?);
-        let summary = NominalSummary::new(
+        let mut summary = NominalSummary::new(
             &nominal,
             &runs,
             split_x,
@@ -211,6 +211,8 @@ impl Job {
             &input.name,
             self.quick,
         );
+        summary.uc_truth_on_cr =
+            input.synthetic_truth && matches!(self.implant, FreglyImplant::CruciateRetaining);
         let simulations = 1 + runs.len();
         let wall_seconds = started.elapsed().as_secs_f64();
         files.push(crate::study::write_claims(

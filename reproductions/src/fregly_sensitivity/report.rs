@@ -23,6 +23,9 @@ pub(crate) struct NominalSummary {
     peak_area: [f64; 2],
     /// Medial share of the axial force at the frame of the largest total force.
     medial_share: f64,
+    /// The nominal kinematics come from datasets-synthetic's ultra-congruent truth, the insert
+    /// is the cruciate-retaining preset.
+    pub(crate) uc_truth_on_cr: bool,
     split_x: [f64; 2],
     /// Largest |force difference| (N) between the zero-offset prescribed run and the nominal.
     check_n: Option<f64>,
@@ -73,6 +76,7 @@ impl NominalSummary {
             peak_pressure: [peak(&c.pressure[0]), peak(&c.pressure[1])],
             peak_area: [peak(&c.area[0]), peak(&c.area[1])],
             medial_share,
+            uc_truth_on_cr: false,
             split_x,
             check_n,
         }
@@ -342,7 +346,7 @@ pub(crate) fn render(
     }
     out.push_str(
         "\nDirection: which DOFs change contact most, whether load control shrinks the changes, \
-         as the paper states its conclusions. Judged: our % change within a factor 2 of the \
+         as the paper states its conclusions. Magnitude: our % change within a factor 2 of the \
          paper's, or the paper's bound; the absolute values depend on the implant, the patient's \
          loads and the nominal contact, none of which we have. No claim holds by construction: \
          each compares perturbed with nominal simulations.\n\n",
@@ -376,6 +380,35 @@ pub(crate) fn render(
     );
     if s.quick {
         out.push_str("- **Quick run**: coarse mesh (1.0 mm femur, 1.8 mm insert elements).\n");
+    }
+    if s.uc_truth_on_cr {
+        let _ = writeln!(
+            out,
+            "\n**Nominal kinematics from another insert.** The trial's kinematics are \
+             datasets-synthetic's truth, computed on an ultra-congruent implant, while this \
+             study's insert is cruciate-retaining: AP, IE and FE are prescribed where the \
+             ultra-congruent dish put the femur, not where the CR insert would under the same \
+             loads, and nothing pulls the femur to the CR's own equilibrium (no shear or IE \
+             moment is applied). Two results depend on that. *Lift-off* (analysis 2): a side \
+             lifts off when an offset unloads it, so whether AP and IE offsets lift off depends \
+             on where on the CR dish the prescribed AP and IE put each condyle and how steep the \
+             surface is there; on this shallow insert the prescribed positions keep the contact \
+             near the dish bottoms, where 0.5 mm AP or 0.5 deg IE move it along a flat surface, \
+             and the AP and IE rows may lack the paper's lift-off for that reason as much as for \
+             the insert's conformity; these runs cannot tell the two apart. *Table 4*: VV, \
+             load-controlled, balances the axial force at the trial's CoP, which the \
+             ultra-congruent truth produced with its own condyles; on the CR femur that CoP puts \
+             {:.0} % of the peak force on the medial side, and a constant split changes the \
+             force less the nearer it is to that nominal split, so the order of Table 4's two \
+             rows follows from this input, not from the paper's patient. Analysis 4's direction \
+             (a constant split changes the force more than load-controlled offsets) does not \
+             rest on it. The musculoskeletal model's walking would not remove the mismatch: that \
+             model's components are ultra-congruent too. The consistent input is the CR insert's \
+             own load-control equilibrium of the trial's loads, or measured CR kinematics \
+             (`--data`, `--implant`); we keep the synthetic truth so that the study's kinematic \
+             errors are the only ones.",
+            100.0 * s.medial_share
+        );
     }
     out.push_str(
         "\n**Our reading of \"% change\".** For each simulation, side (medial, lateral) and \

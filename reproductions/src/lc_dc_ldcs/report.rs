@@ -358,7 +358,7 @@ pub(crate) fn render(
         o,
         "\nDirection: the named scenario is larger or smaller, as papers.md A states the claims; \
          the bounds claims (9, 12) are judged as the paper states them, in both columns. \
-         Judged: our number within a factor 2 of the paper's where the paper gives one. \
+         Magnitude: our number within a factor 2 of the paper's where the paper gives one. \
          By construction: LC applies the measured loads, DC prescribes the measured kinematics \
          and LDCS lies between them, so claims 3, 4, 7 and 8 hold in direction whatever the \
          model; they are not counted as evidence (the ratios of 7 and 8 are still shown). PSD \
