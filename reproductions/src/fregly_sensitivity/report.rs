@@ -23,6 +23,9 @@ pub(crate) struct NominalSummary {
     peak_area: [f64; 2],
     /// Medial share of the axial force at the frame of the largest total force.
     medial_share: f64,
+    /// The nominal kinematics come from datasets-synthetic's ultra-congruent truth, the insert
+    /// is the cruciate-retaining preset.
+    pub(crate) uc_truth_on_cr: bool,
     split_x: [f64; 2],
     /// Largest |force difference| (N) between the zero-offset prescribed run and the nominal.
     check_n: Option<f64>,
@@ -73,6 +76,7 @@ impl NominalSummary {
             peak_pressure: [peak(&c.pressure[0]), peak(&c.pressure[1])],
             peak_area: [peak(&c.area[0]), peak(&c.area[1])],
             medial_share,
+            uc_truth_on_cr: false,
             split_x,
             check_n,
         }
@@ -120,10 +124,32 @@ fn row<'a>(t: &'a Tables, table: usize, case: &str) -> Option<&'a [f64; 3]> {
         .and_then(|r| r.values.as_ref())
 }
 
-use crate::study::verdict;
+use crate::study::{Claim, ClaimCounts, Judged, within_factor};
 
-/// Claim rows: (claim, paper, ours, verdict).
-fn conclusions(t: &Tables) -> Vec<[String; 4]> {
+fn claim(
+    claim: String,
+    paper: String,
+    ours: String,
+    direction: bool,
+    magnitude: Option<bool>,
+    threshold: String,
+) -> Claim {
+    Claim {
+        claim,
+        paper,
+        ours,
+        direction: direction.into(),
+        magnitude: Judged::from_test(magnitude),
+        threshold,
+        // No claim of the paper follows from the scenario definitions alone: every one compares
+        // perturbed with nominal simulations.
+        by_construction: false,
+    }
+}
+
+/// Every conclusion of papers.md B judged against our tables, in direction and in magnitude.
+pub(crate) fn conclusions(t: &Tables) -> Vec<Claim> {
+    let x2 = |ours: f64, paper: f64| within_factor(ours, paper, 2.0);
     let mut out = Vec::new();
     for table in [1, 2] {
         for (q, qname) in ["force", "pressure", "area"].iter().enumerate() {
@@ -143,7 +169,7 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                 .iter()
                 .map(|c| p(c))
                 .fold(f64::NEG_INFINITY, f64::max);
-            out.push([
+            out.push(claim(
                 format!("Table {table} {qname}: SI and VV change more than AP, ML, IE, FE"),
                 format!(
                     "SI {:.1}, VV {:.1}; others at most {:.1}",
@@ -155,8 +181,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                     "SI {:.1}, VV {:.1}; others at most {:.1} ({})",
                     si, vv, others.1, others.0
                 ),
-                verdict(si.min(vv) > others.1).into(),
-            ]);
+                si.min(vv) > others.1,
+                Some(x2(si, p("SI")) && x2(vv, p("VV"))),
+                format!("SI and VV within x2 of {:.1} and {:.1}", p("SI"), p("VV")),
+            ));
         }
     }
     // Lift-off in analysis 2: every DOF but ML.
@@ -174,7 +202,7 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
     let same = TABLE12_DOFS
         .iter()
         .all(|(c, _)| l2.contains(c) == expected.contains(c));
-    out.push([
+    out.push(claim(
         "Analysis 2: lift-off for all DOFs but ML".into(),
         expected.join(", "),
         if l2.is_empty() {
@@ -182,8 +210,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         } else {
             l2.join(", ")
         },
-        verdict(same).into(),
-    ]);
+        same,
+        None,
+        "the paper gives no number (which DOFs lift off is the direction)".into(),
+    ));
     // Load control: AP, IE, FE within a few percent.
     let t3: Vec<f64> = t.tables[2]
         .iter()
@@ -191,22 +221,28 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         .flat_map(|v| v.into_iter())
         .collect();
     let t3_max = t3.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    out.push([
+    let t3_holds = !t3.is_empty() && t3_max <= paper::LOAD_CONTROL_BOUND_PCT;
+    out.push(claim(
         format!(
             "Analysis 3: SI, VV, ML load-controlled, AP/IE/FE offsets of 0.5 change contact by <= {} %",
             paper::LOAD_CONTROL_BOUND_PCT
         ),
         "at most 2.9 %".into(),
         format!("at most {t3_max:.1} %"),
-        verdict(!t3.is_empty() && t3_max <= paper::LOAD_CONTROL_BOUND_PCT).into(),
-    ]);
+        t3_holds,
+        Some(t3_holds),
+        format!(
+            "every Table 3 cell <= {} %, the paper's bound",
+            paper::LOAD_CONTROL_BOUND_PCT
+        ),
+    ));
     for (c, _) in TABLE3_DOFS {
         let (Some(a3), Some(a2)) = (row(t, 3, c), row(t, 2, c)) else {
             continue;
         };
         let p2 = paper::value(2, c).unwrap_or([f64::NAN; 3]);
         let p3 = paper::value(3, c).unwrap_or([f64::NAN; 3]);
-        out.push([
+        out.push(claim(
             format!("{c}: load control (Table 3) changes contact less than prescribing all DOFs (Table 2)"),
             format!(
                 "{:.1}/{:.1}/{:.1} vs {:.1}/{:.1}/{:.1}",
@@ -216,11 +252,16 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
                 "{:.1}/{:.1}/{:.1} vs {:.1}/{:.1}/{:.1}",
                 a3[0], a3[1], a3[2], a2[0], a2[1], a2[2]
             ),
-            verdict((0..3).all(|q| a3[q] < a2[q])).into(),
-        ]);
+            (0..3).all(|q| a3[q] < a2[q]),
+            Some(x2(a3[0], p3[0])),
+            format!(
+                "Table 3 force within x2 of {:.1} % (force only: Table 3 has a pressure cell of 0.0, which admits no ratio)",
+                p3[0]
+            ),
+        ));
     }
     let l3 = lifted(3);
-    out.push([
+    out.push(claim(
         "Analysis 3: no lift-off".into(),
         "none".into(),
         if l3.is_empty() {
@@ -228,8 +269,10 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         } else {
             l3.join(", ")
         },
-        verdict(l3.is_empty()).into(),
-    ]);
+        l3.is_empty(),
+        Some(l3.is_empty()),
+        "no lift-off, as the paper states".into(),
+    ));
     let t4_min = t.tables[3]
         .iter()
         .filter_map(|r| r.values.map(|v| v[0]))
@@ -238,12 +281,18 @@ fn conclusions(t: &Tables) -> Vec<[String; 4]> {
         .iter()
         .filter_map(|r| r.values.map(|v| v[0]))
         .fold(f64::NEG_INFINITY, f64::max);
-    out.push([
+    let t4_force = |case: &str| row(t, 4, case).map_or(f64::NAN, |v| v[0]);
+    let t4_mag = paper::TABLE4
+        .iter()
+        .all(|(case, p)| x2(t4_force(case), p[0]));
+    out.push(claim(
         "Analysis 4: a constant ML split changes the force more than the AP/IE/FE offsets under load control".into(),
         "16.1 and 35.8 % vs at most 2.9 %".into(),
         format!("at least {t4_min:.1} % vs at most {t3_force:.1} %"),
-        verdict(t4_min.is_finite() && t3_force.is_finite() && t4_min > t3_force).into(),
-    ]);
+        t4_min.is_finite() && t3_force.is_finite() && t4_min > t3_force,
+        Some(t4_mag),
+        "Table 4 forces within x2 of 16.1 % (50-50) and 35.8 % (70-30)".into(),
+    ));
     out
 }
 
@@ -274,14 +323,33 @@ pub(crate) fn render(
             failures.len()
         );
     }
-    out.push_str("## Claims\n\n| claim (paper) | paper | ours | verdict |\n|---|---|---|---|\n");
-    for [c, p, o, v] in conclusions(t) {
-        let _ = writeln!(out, "| {c} | {p} | {o} | {v} |");
+    let claims = conclusions(t);
+    let _ = writeln!(
+        out,
+        "## Claims\n\n{}\n",
+        ClaimCounts::of(&claims).sentence()
+    );
+    out.push_str(
+        "| claim (paper) | paper | ours | direction | magnitude (test) |\n|---|---|---|---|---|\n",
+    );
+    for k in &claims {
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} ({}) |",
+            k.claim,
+            k.paper,
+            k.ours,
+            k.direction.word(),
+            k.magnitude.word(),
+            k.threshold
+        );
     }
     out.push_str(
-        "\nVerdicts are about direction (which DOFs change contact most, whether load control \
-         shrinks the changes), as the paper states its conclusions; the absolute values depend on \
-         the implant, the patient's loads and the nominal contact, none of which we have.\n\n",
+        "\nDirection: which DOFs change contact most, whether load control shrinks the changes, \
+         as the paper states its conclusions. Magnitude: our % change within a factor 2 of the \
+         paper's, or the paper's bound; the absolute values depend on the implant, the patient's \
+         loads and the nominal contact, none of which we have. No claim holds by construction: \
+         each compares perturbed with nominal simulations.\n\n",
     );
 
     out.push_str("## Inputs\n\n");
@@ -312,6 +380,35 @@ pub(crate) fn render(
     );
     if s.quick {
         out.push_str("- **Quick run**: coarse mesh (1.0 mm femur, 1.8 mm insert elements).\n");
+    }
+    if s.uc_truth_on_cr {
+        let _ = writeln!(
+            out,
+            "\n**Nominal kinematics from another insert.** The trial's kinematics are \
+             datasets-synthetic's truth, computed on an ultra-congruent implant, while this \
+             study's insert is cruciate-retaining: AP, IE and FE are prescribed where the \
+             ultra-congruent dish put the femur, not where the CR insert would under the same \
+             loads, and nothing pulls the femur to the CR's own equilibrium (no shear or IE \
+             moment is applied). Two results depend on that. *Lift-off* (analysis 2): a side \
+             lifts off when an offset unloads it, so whether AP and IE offsets lift off depends \
+             on where on the CR dish the prescribed AP and IE put each condyle and how steep the \
+             surface is there; on this shallow insert the prescribed positions keep the contact \
+             near the dish bottoms, where 0.5 mm AP or 0.5 deg IE move it along a flat surface, \
+             and the AP and IE rows may lack the paper's lift-off for that reason as much as for \
+             the insert's conformity; these runs cannot tell the two apart. *Table 4*: VV, \
+             load-controlled, balances the axial force at the trial's CoP, which the \
+             ultra-congruent truth produced with its own condyles; on the CR femur that CoP puts \
+             {:.0} % of the peak force on the medial side, and a constant split changes the \
+             force less the nearer it is to that nominal split, so the order of Table 4's two \
+             rows follows from this input, not from the paper's patient. Analysis 4's direction \
+             (a constant split changes the force more than load-controlled offsets) does not \
+             rest on it. The musculoskeletal model's walking would not remove the mismatch: that \
+             model's components are ultra-congruent too. The consistent input is the CR insert's \
+             own load-control equilibrium of the trial's loads, or measured CR kinematics \
+             (`--data`, `--implant`); we keep the synthetic truth so that the study's kinematic \
+             errors are the only ones.",
+            100.0 * s.medial_share
+        );
     }
     out.push_str(
         "\n**Our reading of \"% change\".** For each simulation, side (medial, lateral) and \
