@@ -10,7 +10,15 @@
 //! | [`geometry`] | `arthro-geometry` | joint coordinates, poses, triangle meshes, implants |
 //! | [`data`] | `arthro-data` | the trial model and its file formats |
 //! | [`contact`] | `arthro-contact` | elastic-foundation contact |
-//! | [`scenarios`] | `arthro-scenarios` | per-DOF control, springs, ligaments, the solver |
+//! | [`scenarios`] | `arthro-scenarios` | the joint model, the trial driver ([`scenarios::simulate_trial`]), per-DOF control, springs, ligaments, the solver |
+//! | [`musculo`] | `arthro-musculo` | OpenSim models: the `.osim` reader, kinematics, muscle and ligament paths, inverse dynamics, cartilage contact (SI units) |
+//! | [`nalgebra`] | `nalgebra` 0.35 | the linear algebra of every public type (`Vector3<f64>`, `Isometry3<f64>`, ...) |
+//!
+//! Every module is the named crate re-exported whole, so this one page is the manual: each
+//! module's page is its crate's documentation, with its examples written against the crate's own
+//! name (`arthro_contact::...` is `arthro::contact::...`). [`nalgebra`] is the version the
+//! crates are built with (0.35): use `arthro::nalgebra` rather than a direct dependency, so that
+//! the vector and isometry types always match.
 //!
 //! ## The whole path
 //!
@@ -54,9 +62,21 @@
 //! ```
 #![deny(missing_docs)]
 
+#[doc(inline)]
 pub use arthro_contact as contact;
+#[doc(inline)]
 pub use arthro_data as data;
+#[doc(inline)]
 pub use arthro_geometry as geometry;
+#[doc(inline)]
 pub use arthro_metrics as metrics;
+#[doc(inline)]
+pub use arthro_musculo as musculo;
+#[doc(inline)]
 pub use arthro_scenarios as scenarios;
+#[doc(inline)]
 pub use arthro_signal as signal;
+/// nalgebra 0.35, the linear algebra of arthro's public types (`Vector3<f64>`, `Point3<f64>`,
+/// `Isometry3<f64>`, ...): the same crate as `arthro::contact::nalgebra`, whose pages this
+/// manual carries.
+pub use nalgebra;
