@@ -70,3 +70,8 @@ pub use law::{
 };
 pub use layer::{Compartment, InsertLayer, Orientation, Thickness};
 pub use surface::FemoralSurface;
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

@@ -60,3 +60,8 @@ pub use opensim::{StorageFormat, StorageHeader, read_storage, write_storage};
 pub use resample::Interpolation;
 pub use table::{NumericTable, ReadOptions};
 pub use trial::{CanonicalChannel, Channel, Metadata, Side, TIME_COLUMN, Trial};
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

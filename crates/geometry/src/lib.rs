@@ -73,3 +73,8 @@ pub use stl::{
     check_knee_size, read_stl, write_stl,
 };
 pub use wrench::{JacobianDerivative, Wrench};
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

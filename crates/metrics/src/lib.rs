@@ -41,3 +41,8 @@ pub use errors::{
     ErrorRange, error_range, largest_abs_percent_change_of_max, max_abs_error, mean_abs_error,
     percent_change_of_max, rmse,
 };
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

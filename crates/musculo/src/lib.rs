@@ -52,3 +52,8 @@ pub mod wrap;
 
 pub use kinematics::Kinematics;
 pub use path::{OpenSimWrapping, PathEval, Straight, WrapContact, WrapSolver};
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;

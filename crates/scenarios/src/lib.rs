@@ -1,7 +1,17 @@
 //! # arthro-scenarios
 //!
-//! Per-DOF load/displacement control, LDCS tracking springs, Blankevoort ligaments and the
-//! quasi-static equilibrium solver of a knee joint, frame by frame.
+//! A knee joint model and the trial driver that runs it. Most users want two things:
+//! [`JointModel`] (an arthro-contact model plus named ligaments) and [`simulate_trial`], which
+//! drives it through a whole [`arthro_data::Trial`] under a control [`Preset`] (`lc`, `dc`,
+//! `ldcs`, ...) and returns a [`SimulatedTrial`]: per-frame status, the output trial, and typed
+//! series ([`SimulatedTrial::series`] with a [`Series`]). [`simulate_batch`] runs many trials in
+//! parallel with a [`Progress`] callback. The README's example runs a five-frame trial start to
+//! end.
+//!
+//! Underneath: per-DOF load/displacement control, LDCS tracking springs, Blankevoort ligaments
+//! and the quasi-static equilibrium solver of a knee joint, frame by frame. "The LDCS paper" is
+//! "A novel method to accurately recreate in vivo loads and kinematics in computational models of
+//! the knee" (Computer Methods in Biomechanics and Biomedical Engineering, 2023).
 //!
 //! Units inside: millimetres, radians, newtons, newton-millimetres. Loads are what the femur
 //! exerts on the tibial component, at the tibial origin, in the tibial frame ([`Wrench`]); each
@@ -64,3 +74,8 @@ pub use solver::{
 };
 pub use spec::{ControlKind, ScenarioSpec};
 pub use spring::{MAX_EXPONENT, PowerLawSpring};
+
+/// Compiles (and, where it needs no files, runs) the README's example as a doc test.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+struct ReadmeDoctests;
