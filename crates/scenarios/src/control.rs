@@ -1,5 +1,5 @@
 //! Per-DOF control of a frame (displacement, load, tracked with a spring, free, fixed) and the
-//! presets of the LDCS paper (papers.md A, Table 1) and of Fregly et al. 2008 (papers.md B).
+//! presets of the LDCS paper (Table 1) and of Fregly et al. 2008.
 //!
 //! Loads are a [`Wrench`]: what the femur exerts on the tibial component, at the tibial origin,
 //! in the tibial frame (forces in N, moments in N*mm; the compressive axial force is `-F_z`).
@@ -137,7 +137,7 @@ impl Scenario {
         ])
     }
 
-    /// Load control, LDCS paper Table 1 (papers.md A): FE prescribed; SI, AA, AP and IE under
+    /// Load control, LDCS paper Table 1: FE prescribed; SI, AA, AP and IE under
     /// the measured loads; ML free.
     pub fn lc(frame: &FrameTargets) -> Self {
         let w = frame.loads;
@@ -185,7 +185,7 @@ impl Scenario {
         )
     }
 
-    /// Fregly et al. 2008, sensitivity analyses 1-2 (papers.md B): all six DOFs prescribed.
+    /// Fregly et al. 2008, sensitivity analyses 1-2: all six DOFs prescribed.
     pub fn fregly_displacement(frame: &FrameTargets) -> Self {
         let q = frame.coordinates.to_array();
         Self::new(q.map(Control::Displacement))

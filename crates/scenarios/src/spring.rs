@@ -10,22 +10,22 @@
 //! `F / D = k |D / a|^m`, the tangent stiffness `dF/dD = (m + 1) k |D / a|^m` and the energy
 //! `E(D) = k |D / a|^m D^2 / (m + 2)` (the integral of `F` from 0 to `D`).
 //!
-//! The LDCS spring (papers.md A, "The spring"; the 2023 LDCS paper) is the case `m = 7`:
+//! The LDCS spring (the 2023 LDCS paper) is the case `m = 7`:
 //! `k(D) = k (D / a)^7` is its secant stiffness, so `k(0.8 a) ~ 0.2 k` and `k(1.2 a) ~ 3.6 k`;
 //! `k_AP = 280 N/mm` with `a = 1 mm` and `k_IE = 10 N*m/deg` with `a = 1 deg`.
 //! Inside the code the rotational spring is in N*mm per radian with the bound in radians.
 
 use crate::error::ScenarioError;
 
-/// Exponent of the LDCS tracking spring (papers.md A).
+/// Exponent of the LDCS tracking spring.
 pub const LDCS_EXPONENT: f64 = 7.0;
-/// LDCS AP spring stiffness at the bound, N/mm (papers.md A).
+/// LDCS AP spring stiffness at the bound, N/mm.
 pub const LDCS_AP_STIFFNESS_N_PER_MM: f64 = 280.0;
-/// LDCS AP bound, mm (papers.md A).
+/// LDCS AP bound, mm.
 pub const LDCS_AP_BOUND_MM: f64 = 1.0;
-/// LDCS IE spring stiffness at the bound, N*m/deg (papers.md A).
+/// LDCS IE spring stiffness at the bound, N*m/deg.
 pub const LDCS_IE_STIFFNESS_NM_PER_DEG: f64 = 10.0;
-/// LDCS IE bound, degrees (papers.md A).
+/// LDCS IE bound, degrees.
 pub const LDCS_IE_BOUND_DEG: f64 = 1.0;
 
 /// A power-law spring `F(D) = k |D/a|^m D` (see the module documentation).

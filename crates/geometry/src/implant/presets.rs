@@ -8,11 +8,24 @@ use crate::error::GeometryError;
 /// The built-in implant designs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Preset {
-    /// CAMS-Knee Innex FIXUC-like ultra-congruent design (the implant of papers A and C).
+    /// CAMS-Knee Innex FIXUC-like ultra-congruent design: the implant of the LDCS study ("A novel
+    /// method to accurately recreate in vivo loads and kinematics in computational models of the
+    /// knee", Comput. Methods Biomech. Biomed. Eng., 2023) and of Guo et al. 2024 (posterior
+    /// tibial slope after total knee arthroplasty).
     ///
-    /// Sources: the design brief of issue 3 (femoral distal sagittal radius about 37 mm, insert
-    /// radii about 37.3 mm, condylar spacing 47.5 mm, about 6 mm of polyethylene under the dish)
-    /// and our measurement of the CAMS-Knee contact surfaces
+    /// **The preset's parameters** ([`Preset::params`]): condyle spacing 47.5 mm; femur distal
+    /// radius 37 mm, posterior radius 19 mm from a transition at 25 deg, frontal radius 37 mm,
+    /// condyles 22 mm wide with 2 mm edge fillets, covering flexion -40 to 120 deg; insert dishes
+    /// of sagittal and frontal radius 37.3 mm, 24 mm wide, 22 mm anterior and 18 mm posterior of
+    /// the lowest point, 6 mm of polyethylene under it; elements 0.5 mm (femur) and 0.9 mm
+    /// (insert). Where the femur touches: at flexion `fe` (other coordinates zero) the lowest
+    /// femoral point is the one at angle `theta = fe` from the distal direction along the
+    /// sagittal J-curve, so on the 37 mm distal arc up to 25 deg of flexion and on the 19 mm
+    /// posterior arc beyond (the J-curve of [`super::femur`]).
+    ///
+    /// **The CAMS-Knee component it imitates**: target dimensions femoral distal sagittal radius
+    /// about 37 mm, insert radii about 37.3 mm, condylar spacing 47.5 mm, about 6 mm of
+    /// polyethylene under the dish; and our measurement of the CAMS-Knee contact surfaces
     /// (`../shared/data/implants/cams-innex/*.stl`, script `scripts/cams_geometry.py`):
     /// femoral condyles spherical distally (sagittal 36.95, frontal 36.8 mm) from about -50 to
     /// +20 deg, a posterior radius of 18-19 mm from about 25 deg, condyle centres at x = +-23.8 mm;
@@ -26,15 +39,19 @@ pub enum Preset {
     /// [`super::FemurParams::edge_radius_mm`]).
     UltraCongruent,
     /// A cruciate-retaining design like the DePuy PFC Sigma CR of the Grand Challenge data
-    /// (paper B, Fregly et al. 2008: posterior-lipped insert).
+    /// (Fregly, Banks, D'Lima and Colwell 2008: posterior-lipped insert).
     ///
-    /// Sources: the design brief of issue 3 (sagittal conformity about 0.6, nearly flat
-    /// frontally, condylar spacing about 43 mm). Our choices where the brief is silent: femoral
+    /// Targets: sagittal conformity about 0.6, nearly flat frontally, condylar spacing about
+    /// 43 mm. Our choices beyond those: femoral
     /// distal radius 40 mm (so the insert sagittal radius is 40 / 0.6 = 66.7 mm), posterior
     /// radius 20 mm from 15 deg, femoral frontal radius 25 mm on an insert frontal radius of
     /// 250 mm (frontal conformity 0.1, "nearly flat"), 8 mm minimum polyethylene (the
     /// thinnest PFC Sigma insert), a 2 mm posterior lip over the last 6 mm and a 2 mm fillet on
-    /// each condyle edge.
+    /// each condyle edge. The preset's remaining parameters: condyles 20 mm wide covering flexion
+    /// -20 to 130 deg; insert 22 mm wide, 20 mm anterior and posterior of the lowest point;
+    /// elements 0.5 mm (femur) and 0.9 mm (insert). The femur touches on the 40 mm distal arc up
+    /// to 15 deg of flexion and on the 20 mm posterior arc beyond (the rule of
+    /// [`Preset::UltraCongruent`]).
     CruciateRetaining,
 }
 
@@ -50,7 +67,8 @@ impl Preset {
         }
     }
 
-    /// The parameters, with the default element sizes of paper A (0.5 mm femur, 0.9 mm insert).
+    /// The parameters, with the element sizes of the LDCS study's finite-element model as
+    /// defaults (0.5 mm femur, 0.9 mm insert).
     pub fn params(self) -> ImplantParams {
         match self {
             Preset::UltraCongruent => ImplantParams {
