@@ -238,10 +238,13 @@ fn an_impossible_frame_is_reported_and_kept_marked() {
     let err = sim.require_all_converged().unwrap_err().to_string();
     assert!(
         err.starts_with(
-            "trial trial: 1 of 12 frames failed; first frame 5 (t = 0.05 s): no contact"
+            "unnamed trial: 1 of 12 frames failed; first frame 5 (t = 0.05 s): no contact"
         ),
         "{err}"
     );
+    // The residual's unit and, for a lost contact, what to check.
+    assert!(err.contains(" N in ") || err.contains(" N*mm in "), "{err}");
+    assert!(err.contains("negative `force_si_N`"), "{err}");
 }
 
 #[test]

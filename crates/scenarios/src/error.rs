@@ -48,7 +48,9 @@ pub enum ScenarioError {
     /// A frame did not converge or lost contact; its residuals say where. Use a closer starting
     /// pose, smaller steps, or check that the loads can be carried by the model.
     #[error(
-        "frame {status} after {iterations} iterations: largest residual {residual:.6e} in {dof}"
+        "frame {status} after {iterations} iterations: largest residual {residual:.6e} {} in {dof}{}",
+        residual_unit(dof),
+        status_hint(status)
     )]
     FrameFailed {
         /// The frame's status (`not converged` or `no contact`).
@@ -63,7 +65,8 @@ pub enum ScenarioError {
     /// A trial lacks a channel the driver needs. Add the channel (all twelve canonical
     /// channels are needed: the six joint coordinates and the six load components).
     #[error(
-        "trial {trial}: no channel `{channel}` (the driver needs all twelve canonical channels)"
+        "{}: no channel `{channel}` (the driver needs all twelve canonical channels)",
+        trial_label(trial)
     )]
     MissingChannel {
         /// The trial's name.
@@ -72,7 +75,10 @@ pub enum ScenarioError {
         channel: &'static str,
     },
     /// A trial sample is NaN or infinite. Fill or cut the gap before simulating.
-    #[error("trial {trial}: frame {frame} (t = {time_s} s): `{channel}` is not finite ({value})")]
+    #[error(
+        "{}: frame {frame} (t = {time_s} s): `{channel}` is not finite ({value})",
+        trial_label(trial)
+    )]
     NonFiniteSample {
         /// The trial's name.
         trial: String,
@@ -88,7 +94,8 @@ pub enum ScenarioError {
     /// A left-knee trial was given without mirroring; the models are right knees. Mirror it
     /// first (`Trial::mirrored_x`).
     #[error(
-        "trial {trial} is a left knee not mirrored into the right-knee frame (use Trial::mirrored_x)"
+        "{} is a left knee not mirrored into the right-knee frame (use Trial::mirrored_x)",
+        trial_label(trial)
     )]
     UnmirroredLeftKnee {
         /// The trial's name.
@@ -97,7 +104,10 @@ pub enum ScenarioError {
     /// Frames of a simulated trial failed; the first is named. Look at the frame reports
     /// (`SimulatedTrial::failures`) and at the trial's loads and kinematics there.
     #[error(
-        "trial {trial}: {failed} of {frames} frames failed; first frame {frame} (t = {time_s} s): {status}, largest residual {residual:.6e} in {dof}"
+        "{}: {failed} of {frames} frames failed; first frame {frame} (t = {time_s} s): {status}, largest residual {residual:.6e} {} in {dof}{}",
+        trial_label(trial),
+        residual_unit(dof),
+        status_hint(status)
     )]
     TrialFailed {
         /// The trial's name.
@@ -128,4 +138,33 @@ pub enum ScenarioError {
     /// Building the output trial failed (arthro-data's message says why).
     #[error("output trial: {0}")]
     Data(#[from] arthro_data::DataError),
+}
+
+/// `trial `S1 walking`` for a named trial; `unnamed trial` for one whose metadata has neither
+/// subject nor activity (named `trial` by [`crate::driver::trial_name`]).
+fn trial_label(name: &str) -> String {
+    if name == "trial" || name.is_empty() {
+        "unnamed trial".to_string()
+    } else {
+        format!("trial `{name}`")
+    }
+}
+
+/// The unit of a residual in a DOF named by [`arthro_geometry::Dof::name`]: N*mm for the
+/// rotations, N for the translations.
+fn residual_unit(dof: &str) -> &'static str {
+    match dof {
+        "FE" | "AA" | "IE" => "N*mm",
+        _ => "N",
+    }
+}
+
+/// What to check when a frame lost contact (empty for any other status).
+fn status_hint(status: &str) -> &'static str {
+    if status == "no contact" {
+        " (the femur is clear of the insert: start it closer, at a lower SI in mm, and check that \
+         the axial load is compressive, a negative `force_si_N`)"
+    } else {
+        ""
+    }
 }
