@@ -135,6 +135,36 @@ pub enum ScenarioError {
         /// What a name must satisfy.
         reason: &'static str,
     },
+    /// A trial to be low-passed is not evenly sampled at the filter's rate
+    /// ([`crate::low_pass_trial`]). Design the filter for the trial's rate, or resample the
+    /// trial evenly (`Trial::resample_evenly`) first.
+    #[error(
+        "{}: sampled at {}, the filter is designed for {filter_hz} Hz",
+        trial_label(trial),
+        trial_hz.map_or("an uneven rate".to_string(), |hz| format!("{hz} Hz"))
+    )]
+    FilterRate {
+        /// The trial's name.
+        trial: String,
+        /// Its sampling rate (Hz), `None` if unevenly spaced.
+        trial_hz: Option<f64>,
+        /// The filter's sampling rate (Hz).
+        filter_hz: f64,
+    },
+    /// A trial's channel could not be filtered ([`crate::low_pass_trial`]): too few samples for
+    /// the filter's padding, or a NaN or infinite sample.
+    #[error(
+        "{}: channel `{channel}` cannot be filtered: {source}",
+        trial_label(trial)
+    )]
+    Filter {
+        /// The trial's name.
+        trial: String,
+        /// The channel's name.
+        channel: String,
+        /// arthro-signal's reason.
+        source: arthro_signal::SignalError,
+    },
     /// Building the output trial failed (arthro-data's message says why).
     #[error("output trial: {0}")]
     Data(#[from] arthro_data::DataError),

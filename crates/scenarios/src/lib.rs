@@ -52,6 +52,7 @@ pub mod contact_model;
 pub mod control;
 pub mod driver;
 pub mod error;
+pub mod filter;
 pub mod joint_model;
 mod kinematics;
 pub mod ligament;
@@ -66,6 +67,7 @@ pub use driver::{
     frame_targets, simulate_batch, simulate_trial, solve_frame_with_restarts, trial_from_targets,
 };
 pub use error::ScenarioError;
+pub use filter::low_pass_trial;
 pub use joint_model::{JointForces, JointModel, NamedLigament};
 pub use ligament::{BlankevoortLaw, Ligament, LigamentState};
 pub use solver::{
