@@ -5,6 +5,7 @@ use nalgebra::Vector3;
 
 use crate::ContactError;
 
+/// The same type as `arthro_geometry::Compartment` (re-exported, not a second one).
 pub use arthro_geometry::Compartment;
 
 /// The layer thickness under each element.

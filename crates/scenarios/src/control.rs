@@ -208,7 +208,10 @@ impl Scenario {
     }
 }
 
-/// The named presets, for command lines and scenario files.
+/// The named control presets (`lc`, `dc`, `ldcs`, ...), for command lines and scenario files.
+///
+/// Not the implant presets of arthro-geometry (`arthro_geometry::Preset`); with both in scope,
+/// rename one: `use arthro_geometry::Preset as ImplantPreset;`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Preset {
     /// [`Scenario::lc`].

@@ -6,6 +6,9 @@ use super::{FemurParams, ImplantParams, InsertParams, PosteriorLip};
 use crate::error::GeometryError;
 
 /// The built-in implant designs.
+///
+/// Not the control presets of arthro-scenarios (`arthro_scenarios::Preset`: `lc`, `dc`, `ldcs`);
+/// with both in scope, rename one: `use arthro_geometry::Preset as ImplantPreset;`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum Preset {
     /// CAMS-Knee Innex FIXUC-like ultra-congruent design: the implant of the LDCS study ("A novel
