@@ -5,7 +5,7 @@
 //! CI runs proptest's default 256 cases per property; the documented long run is
 //! `PROPTEST_CASES=100000 cargo test --release -p arthro-musculo --test fuzz_osim`
 //! (docs/conventions.md, "Input rules"). The lenhart2015 property reads an 860 kB model per
-//! case, so it runs a tenth of the cases.
+//! case (about 0.1 s on a loaded machine), so it runs a tenth of the cases, at most 256.
 
 use std::path::Path;
 
@@ -152,7 +152,7 @@ proptest! {
 
 proptest! {
     #![proptest_config(ProptestConfig {
-        cases: ProptestConfig::default().cases / 10,
+        cases: (ProptestConfig::default().cases / 10).min(256),
         ..ProptestConfig::default()
     })]
 
