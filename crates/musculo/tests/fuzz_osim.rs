@@ -4,8 +4,9 @@
 //!
 //! CI runs proptest's default 256 cases per property; the documented long run is
 //! `PROPTEST_CASES=100000 cargo test --release -p arthro-musculo --test fuzz_osim`
-//! (docs/conventions.md, "Input rules"). The lenhart2015 property reads an 860 kB model per
-//! case (about 0.1 s on a loaded machine), so it runs a tenth of the cases, at most 256.
+//! (docs/conventions.md, "Input rules"), which skips the lenhart2015 property: it reads an
+//! 860 kB model per case (tens of ms), so it runs a tenth of the cases in CI; with
+//! `PROPTEST_CASES=100000` it had not finished after 5 minutes (stacks showed it parsing).
 
 use std::path::Path;
 
