@@ -77,6 +77,6 @@ pub use arthro_scenarios as scenarios;
 #[doc(inline)]
 pub use arthro_signal as signal;
 /// nalgebra 0.35, the linear algebra of arthro's public types (`Vector3<f64>`, `Point3<f64>`,
-/// `Isometry3<f64>`, ...): the same crate as `arthro::contact::nalgebra`, whose pages this
-/// manual carries.
+/// `Isometry3<f64>`, ...): the same crate as `arthro::contact::nalgebra`. This manual carries
+/// its pages here, once.
 pub use nalgebra;

@@ -57,6 +57,9 @@ pub mod layer;
 pub mod surface;
 
 /// The linear-algebra crate of the public API (results are `nalgebra` vectors and points).
+/// Shown as a link, not inlined: the `arthro` facade's manual carries nalgebra's pages once,
+/// under `arthro::nalgebra`.
+#[doc(no_inline)]
 pub use nalgebra;
 
 pub use derivative::WrenchDerivative;
