@@ -27,7 +27,8 @@ enum Command {
     /// Generate parametric implant meshes or report statistics of an STL mesh (mm).
     #[command(allow_negative_numbers = true)]
     Mesh(cmd::mesh::Args),
-    /// Evaluate elastic-foundation contact at one pose (N, N*m, mm, MPa).
+    /// Evaluate elastic-foundation contact at one pose, or at every pose of a CSV file with
+    /// --poses (N, N*m, mm, MPa).
     #[command(allow_negative_numbers = true)]
     Contact(cmd::contact::Args),
     /// Blankevoort 1991 ligament force at given lengths (N, mm).

@@ -170,3 +170,137 @@ fn contact_reports_bad_input() {
     assert!(out.status.success());
     assert!(String::from_utf8_lossy(&out.stdout).contains("active elements"));
 }
+
+/// Parses the CSV that `--poses` writes into (header, rows).
+fn read_csv(text: &str) -> (Vec<String>, Vec<Vec<f64>>) {
+    let mut lines = text.lines();
+    let header = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|x| x.parse::<f64>().unwrap()).collect())
+        .collect();
+    (header, rows)
+}
+
+#[test]
+fn contact_poses_evaluates_a_trajectory_like_single_poses() {
+    let dir = tempfile::tempdir().unwrap();
+    write_meshes(dir.path(), LengthUnit::Millimetre);
+    // A trial-like file: time, the six pose columns in another order, and a column to ignore.
+    let depths = [0.1, 0.3, 0.5, -1.0];
+    let mut poses = String::from("time_s,si_mm,fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,force_si_N\n");
+    for (i, d) in depths.iter().enumerate() {
+        poses += &format!("{},{},0,0,0,0.4,0,123\n", 0.01 * i as f64, -d);
+    }
+    let poses_path = dir.path().join("poses.csv");
+    std::fs::write(&poses_path, poses).unwrap();
+    let out_path = dir.path().join("out.csv");
+    let out = run(
+        dir.path(),
+        &[
+            "--units",
+            "mm",
+            "--thickness",
+            "8",
+            "--poses",
+            poses_path.to_str().unwrap(),
+            "-o",
+            out_path.to_str().unwrap(),
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (header, rows) = read_csv(&std::fs::read_to_string(&out_path).unwrap());
+    assert_eq!(header[0], "time_s");
+    assert_eq!(rows.len(), depths.len());
+    let col = |name: &str| header.iter().position(|h| h == name).unwrap();
+    // Each row equals the single-pose evaluation of the same pose (a fresh cache there, the
+    // carried cache here: the cache only speeds the search up).
+    for (row, d) in rows.iter().zip(depths) {
+        let single = json(
+            dir.path(),
+            &[
+                "--units",
+                "mm",
+                "--thickness",
+                "8",
+                "--pose",
+                &format!("si={},ml=0.4", -d),
+                "--json",
+            ],
+        );
+        for (k, key) in ["force_x_N", "force_y_N", "force_z_N"].iter().enumerate() {
+            let a = row[col(key)];
+            let b = single["force_N"][k].as_f64().unwrap();
+            assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "{key}: {a} vs {b}");
+        }
+        assert_eq!(
+            row[col("active_elements")],
+            single["active_elements"].as_f64().unwrap()
+        );
+    }
+    // Depth 0.5 mm against the sphere-on-layer closed form (as in the single-pose test).
+    let k = 0.54 * 463.0 / (1.46 * 0.08);
+    let (r, h, d) = (30.0, 8.0, 0.5);
+    let f_ref = k / h * PI * d * d * (3.0 * r - d) / 3.0;
+    assert!((-rows[2][col("force_z_N")] / f_ref - 1.0).abs() < 3e-3);
+    // The last pose lifts the femur 1 mm clear: no force, no centre of pressure.
+    assert_eq!(rows[3][col("force_z_N")], 0.0);
+    assert!(rows[3][col("cop_x_mm")].is_nan());
+}
+
+#[test]
+fn contact_poses_reports_bad_input() {
+    let dir = tempfile::tempdir().unwrap();
+    write_meshes(dir.path(), LengthUnit::Millimetre);
+    let poses_path = dir.path().join("poses.csv");
+    // A missing pose column is named, with the columns a poses file needs.
+    std::fs::write(&poses_path, "fe_deg,aa_deg,ie_deg,ml_mm,ap_mm\n0,0,0,0,0\n").unwrap();
+    let poses = poses_path.to_str().unwrap();
+    let out = run(dir.path(), &["--units", "mm", "--poses", poses]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no `si_mm` column"), "{err}");
+    // --pose and --poses together are refused rather than one silently winning.
+    let out = run(
+        dir.path(),
+        &["--units", "mm", "--poses", poses, "--pose", "si=-0.2"],
+    );
+    assert!(!out.status.success());
+    // A pose the contact model cannot evaluate names its data row: row 2 overcloses a 1 mm
+    // layer under the large-strain law (1.5 mm deep).
+    std::fs::write(
+        &poses_path,
+        "fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,si_mm\n0,0,0,0,0,-0.2\n0,0,0,0,0,-1.5\n",
+    )
+    .unwrap();
+    let out = run(
+        dir.path(),
+        &[
+            "--units",
+            "mm",
+            "--law",
+            "log",
+            "--thickness",
+            "1",
+            "--poses",
+            poses,
+        ],
+    );
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("data row 2"), "{err}");
+    // The output may not overwrite the poses file.
+    let out = run(
+        dir.path(),
+        &["--units", "mm", "--poses", poses, "-o", poses],
+    );
+    assert!(!out.status.success());
+}

@@ -1,6 +1,7 @@
-//! `arthro contact`: elastic-foundation contact of a femoral STL on an insert STL at one pose.
+//! `arthro contact`: elastic-foundation contact of a femoral STL on an insert STL at one pose,
+//! or along a trajectory of poses read from a CSV file (`--poses`).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use arthro_contact::nalgebra::{Point3, Vector3};
@@ -8,6 +9,7 @@ use arthro_contact::{
     ContactModel, ContactOptions, ContactResult, FemoralSurface, FreglyLaw, InsertLayer, LinearLaw,
     LogLaw, PressureLaw, Thickness,
 };
+use arthro_data::NumericTable;
 use arthro_geometry::{JointCoordinates, LengthUnit, StlOptions, read_stl};
 
 /// Arguments of `arthro contact`.
@@ -25,8 +27,22 @@ pub struct Args {
     units: String,
     /// Femoral pose relative to the tibia, Grood-Suntay: fe,aa,ie in degrees, ml,ap,si in mm;
     /// omitted keys are 0 (example: fe=10,si=19.6).
-    #[arg(long, default_value = "")]
+    #[arg(long, default_value = "", conflicts_with = "poses")]
     pose: String,
+    /// Evaluate a trajectory instead of one pose: a CSV file with the columns `fe_deg aa_deg
+    /// ie_deg ml_mm ap_mm si_mm` (Grood-Suntay, as in a trial CSV; other columns are ignored,
+    /// `time_s` is copied). One output row per pose; the contact cache is carried from row to
+    /// row, as along a simulated trial.
+    #[arg(long, value_name = "POSES.csv")]
+    poses: Option<PathBuf>,
+    /// With --poses: the output CSV (written atomically); default: standard output.
+    #[arg(
+        short = 'o',
+        long = "output",
+        value_name = "OUT.csv",
+        requires = "poses"
+    )]
+    output: Option<PathBuf>,
     /// Pressure law: linear (K d / h), fregly (Fregly 2008 UHMWPE; ignores --modulus) or log
     /// (-K ln(1 - d / h)).
     #[arg(long, value_enum, default_value = "linear")]
@@ -104,7 +120,18 @@ fn parse_pose(s: &str) -> anyhow::Result<JointCoordinates> {
 /// Runs `arthro contact`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     let unit: LengthUnit = args.units.parse()?;
-    let q = parse_pose(&args.pose)?;
+    let job = match &args.poses {
+        Some(path) => {
+            if let Some(out) = &args.output {
+                super::input::check_output(out, &[path, &args.femur, &args.insert])?;
+            }
+            Job::Trajectory {
+                poses: read_poses(path)?,
+                output: args.output.clone(),
+            }
+        }
+        None => Job::Pose(parse_pose(&args.pose)?),
+    };
     let opts = StlOptions::new(unit);
     let (femur, _) = read_stl(&args.femur, &opts)
         .with_context(|| format!("reading the femur {}", args.femur.display()))?;
@@ -142,7 +169,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let law = LinearLaw::new(args.modulus, args.poisson)?;
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
-                &q,
+                &job,
                 args.json,
             )
         }
@@ -150,7 +177,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let law = LogLaw::new(args.modulus, args.poisson)?;
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
-                &q,
+                &job,
                 args.json,
             )
         }
@@ -159,19 +186,157 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             let law = FreglyLaw::new(eps0, p0, n, args.poisson)?;
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
-                &q,
+                &job,
                 args.json,
             )
         }
     }
 }
 
-fn report<L: PressureLaw>(
-    model: ContactModel<L>,
-    q: &JointCoordinates,
-    json: bool,
-) -> anyhow::Result<()> {
-    let r = model.evaluate(&q.to_pose(), &mut model.new_cache())?;
+/// What to evaluate: one pose (printed), or a trajectory (a CSV table).
+enum Job {
+    Pose(JointCoordinates),
+    Trajectory {
+        poses: Poses,
+        output: Option<PathBuf>,
+    },
+}
+
+/// The poses of a `--poses` file.
+struct Poses {
+    path: PathBuf,
+    /// `time_s`, when the file has it.
+    time_s: Option<Vec<f64>>,
+    coordinates: Vec<JointCoordinates>,
+}
+
+/// The pose columns of a `--poses` file, in `JointCoordinates::from_degrees_mm`'s order.
+const POSE_COLUMNS: [&str; 6] = ["fe_deg", "aa_deg", "ie_deg", "ml_mm", "ap_mm", "si_mm"];
+
+fn read_poses(path: &Path) -> anyhow::Result<Poses> {
+    let table = NumericTable::read_csv(path)?;
+    let columns = POSE_COLUMNS
+        .iter()
+        .map(|name| {
+            table.column(name).with_context(|| {
+                format!(
+                    "{}: no `{name}` column; a poses file needs the columns {} (degrees, mm; other columns are ignored)",
+                    path.display(),
+                    POSE_COLUMNS.join(" ")
+                )
+            })
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    if table.is_empty() {
+        bail!("{}: the poses file has no data rows", path.display());
+    }
+    let mut coordinates = Vec::with_capacity(table.len());
+    for row in 0..table.len() {
+        let v: Vec<f64> = columns.iter().map(|c| c[row]).collect();
+        if let Some(k) = v.iter().position(|x| !x.is_finite()) {
+            bail!(
+                "{}: data row {}: `{}` is not a finite number",
+                path.display(),
+                row + 1,
+                POSE_COLUMNS[k]
+            );
+        }
+        coordinates.push(JointCoordinates::from_degrees_mm(
+            v[0], v[1], v[2], v[3], v[4], v[5],
+        ));
+    }
+    Ok(Poses {
+        path: path.to_path_buf(),
+        time_s: table.column("time_s").map(<[f64]>::to_vec),
+        coordinates,
+    })
+}
+
+fn report<L: PressureLaw>(model: ContactModel<L>, job: &Job, json: bool) -> anyhow::Result<()> {
+    match job {
+        Job::Pose(q) => {
+            let r = model.evaluate(&q.to_pose(), &mut model.new_cache())?;
+            check(&r)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&to_json(&r))?);
+            } else {
+                print_table(&r);
+            }
+        }
+        Job::Trajectory { poses, output } => {
+            let table = trajectory(&model, poses)?;
+            match output {
+                Some(path) => table.write_csv_atomic(path)?,
+                None => table.write_csv_to(std::io::stdout().lock())?,
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The output columns of `--poses`, after `time_s` when the input has it: forces in N and
+/// moments in N*m on the insert in the tibial frame, centres of pressure in mm (NaN where
+/// there is no contact), area in mm^2, peak pressure in MPa.
+const TRAJECTORY_COLUMNS: [&str; 13] = [
+    "force_x_N",
+    "force_y_N",
+    "force_z_N",
+    "moment_x_Nm",
+    "moment_y_Nm",
+    "moment_z_Nm",
+    "cop_x_mm",
+    "cop_y_mm",
+    "cop_z_mm",
+    "area_mm2",
+    "peak_pressure_MPa",
+    "active_elements",
+    "energy_mJ",
+];
+
+/// Evaluates every pose of `poses` with one cache carried along (the trajectory's warm start).
+fn trajectory<L: PressureLaw>(
+    model: &ContactModel<L>,
+    poses: &Poses,
+) -> anyhow::Result<NumericTable> {
+    let mut cache = model.new_cache();
+    let mut rows: Vec<[f64; TRAJECTORY_COLUMNS.len()]> =
+        Vec::with_capacity(poses.coordinates.len());
+    for (row, q) in poses.coordinates.iter().enumerate() {
+        let r = model
+            .evaluate(&q.to_pose(), &mut cache)
+            .with_context(|| format!("{}: data row {}", poses.path.display(), row + 1))?;
+        check(&r).with_context(|| format!("{}: data row {}", poses.path.display(), row + 1))?;
+        let f = r.wrench.force;
+        let m = r.wrench.moment / 1000.0;
+        let cop = r.total.cop.map_or([f64::NAN; 3], |p| [p.x, p.y, p.z]);
+        rows.push([
+            f.x,
+            f.y,
+            f.z,
+            m.x,
+            m.y,
+            m.z,
+            cop[0],
+            cop[1],
+            cop[2],
+            r.total.area,
+            r.total.peak_pressure,
+            r.total.active_elements as f64,
+            r.energy,
+        ]);
+    }
+    let mut table = NumericTable::default();
+    if let Some(t) = &poses.time_s {
+        table.push_column("time_s", t.clone())?;
+    }
+    for (k, name) in TRAJECTORY_COLUMNS.iter().enumerate() {
+        table.push_column(*name, rows.iter().map(|r| r[k]).collect())?;
+    }
+    Ok(table)
+}
+
+/// Refuses a result that overflowed or had elements the law could not evaluate.
+fn check(r: &ContactResult) -> anyhow::Result<()> {
     let finite = r
         .wrench
         .force
@@ -194,11 +359,6 @@ fn report<L: PressureLaw>(
             f.element,
             f.error
         );
-    }
-    if json {
-        println!("{}", serde_json::to_string_pretty(&to_json(&r))?);
-    } else {
-        print_table(&r);
     }
     Ok(())
 }
