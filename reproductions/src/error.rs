@@ -43,6 +43,19 @@ pub enum Error {
     /// The inputs of a study are unusable (no trials, mismatched lengths, a missing channel).
     #[error("input: {0}")]
     Input(String),
+    /// A simulation's output lacks a series a study reads, or holds fewer or more values than
+    /// frames: a bug in the driver or the study, not in the inputs.
+    #[error("{simulation}: the output's `{series}` has {values} values for {frames} frames")]
+    Series {
+        /// The simulation.
+        simulation: String,
+        /// The series' channel name.
+        series: String,
+        /// Values found.
+        values: usize,
+        /// Frames simulated.
+        frames: usize,
+    },
     /// A figure could not be drawn.
     #[error("figure {file}: {message}")]
     Plot {

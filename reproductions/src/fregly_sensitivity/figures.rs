@@ -8,9 +8,11 @@ use plotters::prelude::*;
 
 use super::sims::{Run, SPLITS, TABLE3_DOFS, TABLE12_DOFS};
 use crate::Error;
-use crate::study::{plot_error, titled_canvas, write_file};
+use crate::study::figure::{
+    BLUE, PanelLayout, RED, box_key, legend_box, line_key, panel, svg_figure,
+};
 
-const SIDE_COLOURS: [RGBColor; 2] = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
+const SIDE_COLOURS: [RGBColor; 2] = [BLUE, RED];
 const SIDE_NAMES: [&str; 2] = ["medial", "lateral"];
 
 /// One panel: a title and the runs whose range is shaded.
@@ -63,87 +65,74 @@ fn figure(
     out: &Path,
     name: &str,
 ) -> Result<PathBuf, Error> {
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
+    const LAYOUT: PanelLayout = PanelLayout {
+        caption_px: 16,
+        margin: 10,
+        x_label_area: 35,
+        y_label_area: 60,
+    };
     let x = cycle_pct(nominal);
-    let (w, h) = (480 * layout.1 as u32, 360 * layout.0 as u32 + 40);
-    let mut svg = String::new();
-    let root = titled_canvas(&mut svg, (w, h), title, name)?;
-    for (pi, (area, panel)) in root.split_evenly(layout).iter().zip(panels).enumerate() {
-        let bands = [band(nominal, &panel.runs, 0), band(nominal, &panel.runs, 1)];
-        let top = bands
-            .iter()
-            .flatten()
-            .map(|b| b.1)
-            .filter(|v| v.is_finite())
-            .fold(1.0f64, f64::max)
-            * 1.3;
-        let mut chart = ChartBuilder::on(area)
-            .caption(&panel.title, ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(60)
-            .build_cartesian_2d(0f64..100f64, 0f64..top)
-            .map_err(|x| e(s(&x)))?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE)
-            .x_desc("gait cycle (%)")
-            .y_desc("contact force (N)")
-            .draw()
-            .map_err(|x| e(s(&x)))?;
-        for side in 0..2 {
-            let colour = SIDE_COLOURS[side];
-            let pts: Vec<(f64, (f64, f64))> = x
+    let size = (480 * layout.1 as u32, 360 * layout.0 as u32 + 40);
+    svg_figure(out, name, size, Some(title), |root| {
+        for (pi, (area, panel_)) in root.split_evenly(layout).iter().zip(panels).enumerate() {
+            let bands = [
+                band(nominal, &panel_.runs, 0),
+                band(nominal, &panel_.runs, 1),
+            ];
+            let top = bands
                 .iter()
-                .copied()
-                .zip(bands[side].iter().copied())
-                .filter(|(_, (lo, hi))| lo.is_finite() && hi.is_finite())
-                .collect();
-            let mut polygon: Vec<(f64, f64)> = pts.iter().map(|(t, (_, hi))| (*t, *hi)).collect();
-            polygon.extend(pts.iter().rev().map(|(t, (lo, _))| (*t, *lo)));
+                .flatten()
+                .map(|b| b.1)
+                .filter(|v| v.is_finite())
+                .fold(1.0f64, f64::max)
+                * 1.3;
+            let mut chart = panel(area, &panel_.title, LAYOUT, 0f64..100f64, 0f64..top)?;
             chart
-                .draw_series(std::iter::once(Polygon::new(
-                    polygon,
-                    colour.mix(0.25).filled(),
-                )))
-                .map_err(|x| e(s(&x)))?
-                .label(format!("{} range", SIDE_NAMES[side]))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 15, y + 5)], colour.mix(0.25).filled())
-                });
+                .configure_mesh()
+                .light_line_style(WHITE)
+                .x_desc("gait cycle (%)")
+                .y_desc("contact force (N)")
+                .draw()?;
+            for side in 0..2 {
+                let colour = SIDE_COLOURS[side];
+                let pts: Vec<(f64, (f64, f64))> = x
+                    .iter()
+                    .copied()
+                    .zip(bands[side].iter().copied())
+                    .filter(|(_, (lo, hi))| lo.is_finite() && hi.is_finite())
+                    .collect();
+                let mut polygon: Vec<(f64, f64)> =
+                    pts.iter().map(|(t, (_, hi))| (*t, *hi)).collect();
+                polygon.extend(pts.iter().rev().map(|(t, (lo, _))| (*t, *lo)));
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        polygon,
+                        colour.mix(0.25).filled(),
+                    )))?
+                    .label(format!("{} range", SIDE_NAMES[side]))
+                    .legend(box_key(colour.mix(0.25).filled()));
+            }
+            for side in 0..2 {
+                let colour = SIDE_COLOURS[side];
+                let line: Vec<(f64, f64)> = x
+                    .iter()
+                    .copied()
+                    .zip(nominal.contact.force[side].iter().copied())
+                    .zip(&nominal.contact.valid)
+                    .filter(|((_, v), ok)| **ok && v.is_finite())
+                    .map(|(p, _)| p)
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(line, colour.stroke_width(2)))?
+                    .label(format!("{} nominal", SIDE_NAMES[side]))
+                    .legend(line_key(colour.stroke_width(2), 20));
+            }
+            if pi == 0 {
+                legend_box(&mut chart, Some(SeriesLabelPosition::UpperRight), None)?;
+            }
         }
-        for side in 0..2 {
-            let colour = SIDE_COLOURS[side];
-            let line: Vec<(f64, f64)> = x
-                .iter()
-                .copied()
-                .zip(nominal.contact.force[side].iter().copied())
-                .zip(&nominal.contact.valid)
-                .filter(|((_, v), ok)| **ok && v.is_finite())
-                .map(|(p, _)| p)
-                .collect();
-            chart
-                .draw_series(LineSeries::new(line, colour.stroke_width(2)))
-                .map_err(|x| e(s(&x)))?
-                .label(format!("{} nominal", SIDE_NAMES[side]))
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
-        }
-        if pi == 0 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperRight)
-                .draw()
-                .map_err(|x| e(s(&x)))?;
-        }
-    }
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(root);
-    write_file(out, name, &svg)
+        Ok(())
+    })
 }
 
 fn unit(label: &str) -> &'static str {

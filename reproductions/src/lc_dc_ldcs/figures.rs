@@ -8,14 +8,28 @@ use plotters::prelude::*;
 use super::tables::{BOUND_AP_MM, BOUND_IE_DEG, COMPONENTS, Computed, unit};
 use super::{SCENARIOS, label};
 use crate::Error;
-use crate::study::{plot_error, svg_canvas, titled_canvas, write_file};
+use crate::study::figure::{
+    BLUE, GREEN, PanelLayout, RED, box_key, legend_box, line_key, panel, svg_figure,
+};
 
-const COLOURS: [RGBColor; 3] = [
-    RGBColor(31, 119, 180),
-    RGBColor(214, 39, 40),
-    RGBColor(44, 160, 44),
-];
+const COLOURS: [RGBColor; 3] = [BLUE, RED, GREEN];
 const BAND: RGBColor = RGBColor(215, 215, 215);
+
+/// The panels of Figure 2.
+const GRID: PanelLayout = PanelLayout {
+    caption_px: 16,
+    margin: 10,
+    x_label_area: 25,
+    y_label_area: 55,
+};
+
+/// The single panels of Figure 3 (the caption is the figure's title).
+const SINGLE: PanelLayout = PanelLayout {
+    caption_px: 20,
+    margin: 15,
+    x_label_area: 40,
+    y_label_area: 60,
+};
 
 /// Measurement error of a component for Figure 2's grey band: 1 mm and 1 deg for the
 /// fluoroscopic kinematics (Taylor et al. 2017, papers.md "Measurement errors"); `None` for
@@ -37,93 +51,71 @@ pub(crate) fn draw(c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
 }
 
 fn figure2(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
-    let name = "figure2_max_error.svg";
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
-    let mut svg = String::new();
-    let root = titled_canvas(
-        &mut svg,
+    let title =
+        "Maximum absolute error per trial (bar: min to max over trials); grey: measurement error";
+    svg_figure(
+        out,
+        "figure2_max_error.svg",
         (1400, 900),
-        "Maximum absolute error per trial (bar: min to max over trials); grey: measurement error",
-        name,
-    )?;
-    for (ci, (panel, comp)) in root.split_evenly((3, 4)).iter().zip(COMPONENTS).enumerate() {
-        let u = unit(comp);
-        let top = (0..3)
-            .map(|si| c.max_error[ci][si].1)
-            .chain(measurement_error(u))
-            .fold(0.0f64, f64::max)
-            .max(1e-9)
-            * 1.1;
-        let mut chart = ChartBuilder::on(panel)
-            .caption(comp.name(), ("sans-serif", 16))
-            .margin(10)
-            .x_label_area_size(25)
-            .y_label_area_size(55)
-            .build_cartesian_2d(-0.5f64..2.5f64, 0f64..top)
-            .map_err(|x| e(s(&x)))?;
-        chart
-            .configure_mesh()
-            .disable_x_mesh()
-            .x_labels(3)
-            .x_label_formatter(&|x| {
-                // Only the bar centres 0, 1, 2 get a name.
-                let i = x.round();
-                if (x - i).abs() > 1e-6 || i < 0.0 {
-                    return String::new();
+        Some(title),
+        |root| {
+            for (ci, (area, comp)) in root.split_evenly((3, 4)).iter().zip(COMPONENTS).enumerate() {
+                let u = unit(comp);
+                let top = (0..3)
+                    .map(|si| c.max_error[ci][si].1)
+                    .chain(measurement_error(u))
+                    .fold(0.0f64, f64::max)
+                    .max(1e-9)
+                    * 1.1;
+                let mut chart = panel(area, comp.name(), GRID, -0.5f64..2.5f64, 0f64..top)?;
+                chart
+                    .configure_mesh()
+                    .disable_x_mesh()
+                    .x_labels(3)
+                    .x_label_formatter(&|x| {
+                        // Only the bar centres 0, 1, 2 get a name.
+                        let i = x.round();
+                        if (x - i).abs() > 1e-6 || i < 0.0 {
+                            return String::new();
+                        }
+                        SCENARIOS
+                            .get(i as usize)
+                            .map(|p| label(*p).to_string())
+                            .unwrap_or_default()
+                    })
+                    .y_desc(format!("max |error| ({u})"))
+                    .draw()?;
+                if let Some(band) = measurement_error(u) {
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(-0.5, 0.0), (2.5, band)],
+                            BAND.filled(),
+                        )))?
+                        .label(format!("measurement error ({band} {u})"))
+                        .legend(box_key(BAND.filled()));
                 }
-                SCENARIOS
-                    .get(i as usize)
-                    .map(|p| label(*p).to_string())
-                    .unwrap_or_default()
-            })
-            .y_desc(format!("max |error| ({u})"))
-            .draw()
-            .map_err(|x| e(s(&x)))?;
-        if let Some(band) = measurement_error(u) {
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(-0.5, 0.0), (2.5, band)],
-                    BAND.filled(),
-                )))
-                .map_err(|x| e(s(&x)))?
-                .label(format!("measurement error ({band} {u})"))
-                .legend(|(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], BAND.filled()));
-        }
-        for (si, p) in SCENARIOS.iter().enumerate() {
-            let (lo, hi) = c.max_error[ci][si];
-            let x = si as f64;
-            let colour = COLOURS[si];
-            chart
-                .draw_series(std::iter::once(Rectangle::new(
-                    [(x - 0.3, lo), (x + 0.3, hi)],
-                    colour.filled(),
-                )))
-                .map_err(|x| e(s(&x)))?
-                .label(label(*p))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 15, y + 5)], colour.filled())
-                });
-        }
-        if ci == 6 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .position(SeriesLabelPosition::UpperLeft)
-                .draw()
-                .map_err(|x| e(s(&x)))?;
-        }
-    }
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(root);
-    write_file(out, name, &svg)
+                for (si, p) in SCENARIOS.iter().enumerate() {
+                    let (lo, hi) = c.max_error[ci][si];
+                    let x = si as f64;
+                    let colour = COLOURS[si];
+                    chart
+                        .draw_series(std::iter::once(Rectangle::new(
+                            [(x - 0.3, lo), (x + 0.3, hi)],
+                            colour.filled(),
+                        )))?
+                        .label(label(*p))
+                        .legend(box_key(colour.filled()));
+                }
+                if ci == 6 {
+                    legend_box(&mut chart, Some(SeriesLabelPosition::UpperLeft), None)?;
+                }
+            }
+            Ok(())
+        },
+    )
 }
 
 fn figure3_cop(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
-    let name = "figure3_cop.svg";
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
     let (trial, time, cops) = &c.figure3;
     let (t0, t1) = (
         time.first().copied().unwrap_or(0.0),
@@ -133,54 +125,34 @@ fn figure3_cop(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let lo = all.clone().fold(f64::INFINITY, f64::min);
     let hi = all.fold(f64::NEG_INFINITY, f64::max);
     let pad = ((hi - lo) * 0.05).max(0.5);
-    let mut svg = String::new();
-    let root = svg_canvas(&mut svg, (900, 500));
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("AP centre of pressure, {trial}"),
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(t0..t1.max(t0 + 1e-6), (lo - pad)..(hi + pad))
-        .map_err(|x| e(s(&x)))?;
-    chart
-        .configure_mesh()
-        .x_desc("time (s)")
-        .y_desc("AP CoP (mm, + anterior)")
-        .draw()
-        .map_err(|x| e(s(&x)))?;
-    for (si, p) in SCENARIOS.iter().enumerate() {
-        let colour = COLOURS[si];
+    svg_figure(out, "figure3_cop.svg", (900, 500), None, |root| {
+        let mut chart = panel(
+            root,
+            &format!("AP centre of pressure, {trial}"),
+            SINGLE,
+            t0..t1.max(t0 + 1e-6),
+            (lo - pad)..(hi + pad),
+        )?;
         chart
-            .draw_series(LineSeries::new(
-                time.iter().copied().zip(cops[si].iter().copied()),
-                colour.stroke_width(2),
-            ))
-            .map_err(|x| e(s(&x)))?
-            .label(label(*p))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(s(&x)))?;
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(chart);
-    drop(root);
-    write_file(out, name, &svg)
+            .configure_mesh()
+            .x_desc("time (s)")
+            .y_desc("AP CoP (mm, + anterior)")
+            .draw()?;
+        for (si, p) in SCENARIOS.iter().enumerate() {
+            let colour = COLOURS[si];
+            chart
+                .draw_series(LineSeries::new(
+                    time.iter().copied().zip(cops[si].iter().copied()),
+                    colour.stroke_width(2),
+                ))?
+                .label(label(*p))
+                .legend(line_key(colour.stroke_width(2), 20));
+        }
+        legend_box(&mut chart, None, None)
+    })
 }
 
 fn figure3_psd(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
-    let name = "figure3_psd.svg";
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
     let trial = &c.figure3.0;
     let curves: Vec<(usize, Vec<(f64, f64)>)> = c
         .psd
@@ -208,52 +180,37 @@ fn figure3_psd(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
         .map(|p| p.1)
         .fold(f64::NEG_INFINITY, f64::max)
         .max(y_lo * 10.0);
-    let mut svg = String::new();
-    let root = svg_canvas(&mut svg, (900, 500));
-    root.fill(&WHITE).map_err(|x| e(s(&x)))?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(
-            format!("PSD of the AP centre of pressure (Welch), {trial}"),
-            ("sans-serif", 20),
-        )
-        .margin(15)
-        .x_label_area_size(40)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0f64..f_max, (y_lo * 0.5..y_hi * 2.0).log_scale())
-        .map_err(|x| e(s(&x)))?;
-    chart
-        .configure_mesh()
-        .x_desc("frequency (Hz)")
-        .y_desc("PSD (mm^2/Hz)")
-        .y_label_formatter(&|v| format!("{v:.0e}"))
-        .draw()
-        .map_err(|x| e(s(&x)))?;
-    chart
-        .draw_series(LineSeries::new(
-            [(6.0, y_lo * 0.5), (6.0, y_hi * 2.0)],
-            BLACK.mix(0.5).stroke_width(1),
-        ))
-        .map_err(|x| e(s(&x)))?
-        .label("6 Hz (filter cut-off, jitter band above)")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.mix(0.5)));
-    for (si, pts) in curves {
-        let colour = COLOURS[si];
+    svg_figure(out, "figure3_psd.svg", (900, 500), None, |root| {
+        let mut chart = panel(
+            root,
+            &format!("PSD of the AP centre of pressure (Welch), {trial}"),
+            PanelLayout {
+                y_label_area: 70,
+                ..SINGLE
+            },
+            0f64..f_max,
+            (y_lo * 0.5..y_hi * 2.0).log_scale(),
+        )?;
         chart
-            .draw_series(LineSeries::new(pts, colour.stroke_width(2)))
-            .map_err(|x| e(s(&x)))?
-            .label(label(SCENARIOS[si]))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-            });
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|x| e(s(&x)))?;
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(chart);
-    drop(root);
-    write_file(out, name, &svg)
+            .configure_mesh()
+            .x_desc("frequency (Hz)")
+            .y_desc("PSD (mm^2/Hz)")
+            .y_label_formatter(&|v| format!("{v:.0e}"))
+            .draw()?;
+        chart
+            .draw_series(LineSeries::new(
+                [(6.0, y_lo * 0.5), (6.0, y_hi * 2.0)],
+                BLACK.mix(0.5).stroke_width(1),
+            ))?
+            .label("6 Hz (filter cut-off, jitter band above)")
+            .legend(line_key(BLACK.mix(0.5), 20));
+        for (si, pts) in curves {
+            let colour = COLOURS[si];
+            chart
+                .draw_series(LineSeries::new(pts, colour.stroke_width(2)))?
+                .label(label(SCENARIOS[si]))
+                .legend(line_key(colour.stroke_width(2), 20));
+        }
+        legend_box(&mut chart, None, None)
+    })
 }

@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use super::run::{Batch, Series};
 use super::tables::{Computed, OUTPUTS};
 use crate::Error;
-use crate::study::{plot_error, titled_canvas, write_file};
+use crate::study::figure::{BLUE, PanelLayout, RED, legend_box, line_key, panel, svg_figure};
 
 type Pick = fn(&Series) -> &[f64];
 
@@ -111,144 +111,105 @@ fn grid(
     title: &str,
     rows: &[(&str, Pick)],
 ) -> Result<PathBuf, Error> {
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
+    const LAYOUT: PanelLayout = PanelLayout {
+        caption_px: 15,
+        margin: 10,
+        x_label_area: 35,
+        y_label_area: 60,
+    };
     let cols = b.activities.len().max(1);
-    let mut svg = String::new();
-    let root = titled_canvas(
-        &mut svg,
-        (700 * cols as u32, 330 * rows.len() as u32 + 40),
-        title,
-        name,
-    )?;
-    let panels = root.split_evenly((rows.len(), cols));
-    let n = b.slopes_deg.len();
-    for (ri, (label, pick)) in rows.iter().enumerate() {
-        for (ai, a) in b.activities.iter().enumerate() {
-            let panel = &panels[ri * cols + ai];
-            let curves: Vec<(usize, Vec<(f64, f64)>)> = a
-                .per_slope
-                .iter()
-                .enumerate()
-                .filter_map(|(si, r)| {
-                    r.as_ref()
-                        .ok()
-                        .map(|ser| (si, points(&a.time_s, ser, *pick)))
-                })
-                .collect();
-            let (lo, hi) = range(curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
-            let mut chart = ChartBuilder::on(panel)
-                .caption(format!("{}: {label}", a.label), ("sans-serif", 15))
-                .margin(10)
-                .x_label_area_size(35)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0f64..100f64, lo..hi)
-                .map_err(|x| e(s(&x)))?;
-            chart
-                .configure_mesh()
-                .x_desc("cycle (%)")
-                .y_desc(
-                    label
-                        .split(" (")
-                        .nth(1)
-                        .map_or(String::new(), |u| format!("({}", u)),
-                )
-                .draw()
-                .map_err(|x| e(s(&x)))?;
-            for (si, pts) in curves {
-                let col = colour(si, n);
+    let size = (700 * cols as u32, 330 * rows.len() as u32 + 40);
+    svg_figure(out, name, size, Some(title), |root| {
+        let panels = root.split_evenly((rows.len(), cols));
+        let n = b.slopes_deg.len();
+        for (ri, (label, pick)) in rows.iter().enumerate() {
+            for (ai, a) in b.activities.iter().enumerate() {
+                let area = &panels[ri * cols + ai];
+                let curves: Vec<(usize, Vec<(f64, f64)>)> = a
+                    .per_slope
+                    .iter()
+                    .enumerate()
+                    .filter_map(|(si, r)| {
+                        r.as_ref()
+                            .ok()
+                            .map(|ser| (si, points(&a.time_s, ser, *pick)))
+                    })
+                    .collect();
+                let (lo, hi) = range(curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
+                let caption = format!("{}: {label}", a.label);
+                let mut chart = panel(area, &caption, LAYOUT, 0f64..100f64, lo..hi)?;
                 chart
-                    .draw_series(LineSeries::new(pts, col.stroke_width(2)))
-                    .map_err(|x| e(s(&x)))?
-                    .label(format!("PTS {:+} deg", b.slopes_deg[si]))
-                    .legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                    });
-            }
-            if ri == 0 && ai == 0 {
-                chart
-                    .configure_series_labels()
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 11))
-                    .position(SeriesLabelPosition::UpperRight)
-                    .draw()
-                    .map_err(|x| e(s(&x)))?;
+                    .configure_mesh()
+                    .x_desc("cycle (%)")
+                    .y_desc(
+                        label
+                            .split(" (")
+                            .nth(1)
+                            .map_or(String::new(), |u| format!("({}", u)),
+                    )
+                    .draw()?;
+                for (si, pts) in curves {
+                    let col = colour(si, n);
+                    chart
+                        .draw_series(LineSeries::new(pts, col.stroke_width(2)))?
+                        .label(format!("PTS {:+} deg", b.slopes_deg[si]))
+                        .legend(line_key(col.stroke_width(2), 18));
+                }
+                if ri == 0 && ai == 0 {
+                    legend_box(&mut chart, Some(SeriesLabelPosition::UpperRight), Some(11))?;
+                }
             }
         }
-    }
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(panels);
-    drop(root);
-    write_file(out, name, &svg)
+        Ok(())
+    })
 }
 
 fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
-    let name = "sweep_summary.svg";
-    let e = plot_error(name);
-    let s = |x: &dyn std::fmt::Display| x.to_string();
-    let mut svg = String::new();
-    let root = titled_canvas(
-        &mut svg,
-        (1500, 800),
-        "Outputs of sweep.csv against the posterior tibial slope",
-        name,
-    )?;
+    const LAYOUT: PanelLayout = PanelLayout {
+        caption_px: 14,
+        margin: 8,
+        x_label_area: 30,
+        y_label_area: 55,
+    };
+    let title = "Outputs of sweep.csv against the posterior tibial slope";
     let (x0, x1) = (
         b.slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
         b.slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
     );
-    let styles = [RGBColor(31, 119, 180), RGBColor(214, 39, 40)];
-    for (oi, (panel, output)) in root.split_evenly((2, 5)).iter().zip(OUTPUTS).enumerate() {
-        let vals = c
-            .sweep
-            .iter()
-            .map(|r| r.values[oi])
-            .filter(|v| v.is_finite());
-        let (lo, hi) = range(vals);
-        let unit = output.rsplit('_').next().unwrap_or("");
-        let mut chart = ChartBuilder::on(panel)
-            .caption(output, ("sans-serif", 14))
-            .margin(8)
-            .x_label_area_size(30)
-            .y_label_area_size(55)
-            .build_cartesian_2d(x0..x1, lo..hi)
-            .map_err(|x| e(s(&x)))?;
-        chart
-            .configure_mesh()
-            .x_desc("PTS (deg)")
-            .y_desc(unit)
-            .draw()
-            .map_err(|x| e(s(&x)))?;
-        for (ai, a) in b.activities.iter().enumerate() {
-            let col = styles[ai % 2];
-            let pts: Vec<(f64, f64)> = c
+    let styles = [BLUE, RED];
+    svg_figure(out, "sweep_summary.svg", (1500, 800), Some(title), |root| {
+        for (oi, (area, output)) in root.split_evenly((2, 5)).iter().zip(OUTPUTS).enumerate() {
+            let vals = c
                 .sweep
                 .iter()
-                .filter(|r| r.activity == a.label && r.values[oi].is_finite())
-                .map(|r| (r.slope_deg, r.values[oi]))
-                .collect();
+                .map(|r| r.values[oi])
+                .filter(|v| v.is_finite());
+            let (lo, hi) = range(vals);
+            let unit = output.rsplit('_').next().unwrap_or("");
+            let mut chart = panel(area, output, LAYOUT, x0..x1, lo..hi)?;
             chart
-                .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))
-                .map_err(|x| e(s(&x)))?
-                .label(a.label)
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], col.stroke_width(2))
-                });
-            chart
-                .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))
-                .map_err(|x| e(s(&x)))?;
+                .configure_mesh()
+                .x_desc("PTS (deg)")
+                .y_desc(unit)
+                .draw()?;
+            for (ai, a) in b.activities.iter().enumerate() {
+                let col = styles[ai % 2];
+                let pts: Vec<(f64, f64)> = c
+                    .sweep
+                    .iter()
+                    .filter(|r| r.activity == a.label && r.values[oi].is_finite())
+                    .map(|r| (r.slope_deg, r.values[oi]))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
+                    .label(a.label)
+                    .legend(line_key(col.stroke_width(2), 18));
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))?;
+            }
+            if oi == 0 {
+                legend_box(&mut chart, None, None)?;
+            }
         }
-        if oi == 0 {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|x| e(s(&x)))?;
-        }
-    }
-    root.present().map_err(|x| e(s(&x)))?;
-    drop(root);
-    write_file(out, name, &svg)
+        Ok(())
+    })
 }

@@ -1,105 +1,13 @@
-//! What every study shares: the solver settings, the progress bar, the figures' canvas, the
-//! verdict of a claim and the one atomic file writer.
+//! The claims of a paper judged against our numbers: the verdict ([`Judged`]), the magnitude
+//! rules ([`within_factor`], [`correlation_holds`]), the claim ([`Claim`]), its `claims.csv`
+//! row and the counts the reports print ([`ClaimCounts`]), and the claims table of a report
+//! ([`ClaimsTable`]).
 
-use arthro::scenarios::SolverOptions;
-use std::path::Path;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
 
-use indicatif::{ProgressBar, ProgressStyle};
-use plotters::coord::Shift;
-use plotters::prelude::*;
-
+use super::write_file;
 use crate::Error;
-use std::path::PathBuf;
-
-/// The studies' solver settings: residual tolerances 1e-2 N and 1 N*mm per radian (three orders
-/// of magnitude below the load errors of the trials, tens of N), 200 iterations per attempt.
-/// datasets-synthetic's truth model uses the same tolerances.
-pub fn solver_options() -> SolverOptions {
-    SolverOptions {
-        max_iterations: 200,
-        force_tolerance: 1e-2,
-        moment_tolerance: 1.0,
-        ..SolverOptions::default()
-    }
-}
-
-/// A progress bar over `len` simulations labelled `message`, or a hidden one when `enabled`
-/// is false (`--no-progress`).
-pub fn progress_bar(len: usize, message: &str, enabled: bool) -> ProgressBar {
-    if !enabled {
-        return ProgressBar::hidden();
-    }
-    let bar = ProgressBar::new(len as u64);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{elapsed_precise}] {bar:40} {pos}/{len} simulations")
-    {
-        bar.set_style(style);
-    }
-    bar.set_message(message.to_string());
-    bar
-}
-
-/// The mapping of a plotting backend's message to [`Error::Plot`] for the figure `file`.
-pub fn plot_error(file: &str) -> impl Fn(String) -> Error + '_ {
-    move |message| Error::Plot {
-        file: file.to_string(),
-        message,
-    }
-}
-
-/// A white SVG canvas of `size` pixels drawing into `svg` with `title` on top (20 px
-/// sans-serif): the drawing area below the title. `file` names the figure in errors; once the
-/// figure is presented, write `svg` with [`write_file`].
-///
-/// # Errors
-/// [`Error::Plot`] if the backend cannot draw.
-pub fn titled_canvas<'a>(
-    svg: &'a mut String,
-    size: (u32, u32),
-    title: &str,
-    file: &str,
-) -> Result<DrawingArea<SVGBackend<'a>, Shift>, Error> {
-    let e = plot_error(file);
-    let root = svg_canvas(svg, size);
-    root.fill(&WHITE).map_err(|x| e(x.to_string()))?;
-    root.titled(title, ("sans-serif", 20))
-        .map_err(|x| e(x.to_string()))
-}
-
-/// The word for a claim checked against our numbers: `holds` or `does not hold`.
-pub fn verdict(holds: bool) -> &'static str {
-    if holds { "holds" } else { "does not hold" }
-}
-
-/// An SVG canvas of `size` pixels drawing into `svg` (a figure is drawn into memory
-/// and written with [`write_file`] once complete, so a failed or interrupted run never leaves
-/// half a figure, and an output that is not a regular file is refused as for the tables).
-pub fn svg_canvas(svg: &mut String, size: (u32, u32)) -> DrawingArea<SVGBackend<'_>, Shift> {
-    SVGBackend::with_string(svg, size).into_drawing_area()
-}
-
-/// Writes `text` to `out/name` atomically (arthro-data's [`arthro::data::write_text_atomic`]),
-/// the one way the studies write their tables and reports. An existing `out/name` that is not
-/// a regular file (a directory, a symbolic link, a device) is refused rather than replaced.
-///
-/// # Errors
-/// [`Error::Io`] for a refused or unwritable path.
-pub fn write_file(out: &Path, name: &str, text: &str) -> Result<PathBuf, Error> {
-    let path = out.join(name);
-    if let Ok(meta) = std::fs::symlink_metadata(&path)
-        && !meta.file_type().is_file()
-    {
-        return Err(Error::io(
-            &path,
-            std::io::Error::new(
-                std::io::ErrorKind::AlreadyExists,
-                "exists and is not a regular file; not replacing it",
-            ),
-        ));
-    }
-    arthro::data::write_text_atomic(&path, text)?;
-    Ok(path)
-}
 
 /// A claim judged in direction or in magnitude.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -287,6 +195,63 @@ impl ClaimCounts {
     }
 }
 
+/// A report's claims table in Markdown: one row per claim with the paper's number, ours, the
+/// direction and magnitude verdicts (the magnitude with its test), and optionally a `#` column
+/// and a `by construction` column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimsTable<'a> {
+    /// The heading of the claim column (`claim (paper)`, `finding (papers.md C)`).
+    pub claim_heading: &'a str,
+    /// The labels of a leading `#` column, one per claim (`1`, `2`, ... or the paper's `1a`);
+    /// `None`: no such column.
+    pub ids: Option<Vec<String>>,
+    /// Whether the table ends with a `by construction` column (`yes` / `no`).
+    pub by_construction: bool,
+}
+
+impl ClaimsTable<'_> {
+    /// The table of `claims`: a header, the separator and one line per claim, each ending in a
+    /// newline. A claim without an id (more claims than [`ClaimsTable::ids`]) gets an empty cell.
+    pub fn render(&self, claims: &[Claim]) -> String {
+        let mut heading = vec![
+            self.claim_heading,
+            "paper",
+            "ours",
+            "direction",
+            "magnitude (test)",
+        ];
+        if self.ids.is_some() {
+            heading.insert(0, "#");
+        }
+        if self.by_construction {
+            heading.push("by construction");
+        }
+        let mut o = format!(
+            "| {} |\n|{}\n",
+            heading.join(" | "),
+            "---|".repeat(heading.len())
+        );
+        for (i, k) in claims.iter().enumerate() {
+            let magnitude = format!("{} ({})", k.magnitude.word(), k.threshold);
+            let mut cells = vec![
+                k.claim.as_str(),
+                k.paper.as_str(),
+                k.ours.as_str(),
+                k.direction.word(),
+                magnitude.as_str(),
+            ];
+            if let Some(ids) = &self.ids {
+                cells.insert(0, ids.get(i).map_or("", String::as_str));
+            }
+            if self.by_construction {
+                cells.push(if k.by_construction { "yes" } else { "no" });
+            }
+            let _ = writeln!(o, "| {} |", cells.join(" | "));
+        }
+        o
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -358,39 +323,38 @@ mod tests {
     }
 
     #[test]
-    fn write_file_writes_atomically_and_refuses_a_path_that_is_not_a_file() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = write_file(dir.path(), "t.csv", "a,b\n").unwrap();
-        assert_eq!(std::fs::read_to_string(&p).unwrap(), "a,b\n");
-        std::fs::create_dir(dir.path().join("d.csv")).unwrap();
-        let e = write_file(dir.path(), "d.csv", "x").unwrap_err();
-        assert!(e.to_string().contains("d.csv"), "{e}");
-        assert!(dir.path().join("d.csv").is_dir());
-    }
-
-    #[test]
-    fn a_figure_is_drawn_in_memory_and_written_whole_or_not_at_all() {
-        let mut svg = String::new();
-        {
-            let root = titled_canvas(&mut svg, (120, 80), "t", "f.svg").unwrap();
-            root.present().unwrap();
+    fn the_claims_table_has_the_columns_asked_for() {
+        let k = Claim {
+            claim: "c".into(),
+            paper: "p".into(),
+            ours: "o".into(),
+            direction: Judged::Holds,
+            magnitude: Judged::NotTestable,
+            threshold: "none".into(),
+            by_construction: true,
+        };
+        let full = ClaimsTable {
+            claim_heading: "claim (paper)",
+            ids: Some(vec!["1a".into()]),
+            by_construction: true,
         }
-        assert!(
-            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
-            "{svg}"
+        .render(std::slice::from_ref(&k));
+        assert_eq!(
+            full,
+            "| # | claim (paper) | paper | ours | direction | magnitude (test) | by construction |\n\
+             |---|---|---|---|---|---|---|\n\
+             | 1a | c | p | o | holds | not testable (none) | yes |\n"
         );
-        let dir = tempfile::tempdir().unwrap();
-        // A symbolic link at the figure's path is refused and left as it is.
-        let target = dir.path().join("elsewhere.svg");
-        std::fs::write(&target, "keep").unwrap();
-        #[cfg(unix)]
-        {
-            std::os::unix::fs::symlink(&target, dir.path().join("f.svg")).unwrap();
-            assert!(write_file(dir.path(), "f.svg", &svg).is_err());
-            assert_eq!(std::fs::read_to_string(&target).unwrap(), "keep");
-            std::fs::remove_file(dir.path().join("f.svg")).unwrap();
+        let short = ClaimsTable {
+            claim_heading: "claim (paper)",
+            ids: None,
+            by_construction: false,
         }
-        let p = write_file(dir.path(), "f.svg", &svg).unwrap();
-        assert_eq!(std::fs::read_to_string(p).unwrap(), svg);
+        .render(&[k]);
+        assert_eq!(
+            short,
+            "| claim (paper) | paper | ours | direction | magnitude (test) |\n|---|---|---|---|---|\n\
+             | c | p | o | holds | not testable (none) |\n"
+        );
     }
 }
