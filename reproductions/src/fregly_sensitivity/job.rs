@@ -5,8 +5,7 @@ use std::time::Instant;
 
 use arthro::contact::nalgebra::Vector3;
 use arthro::geometry::JointCoordinates;
-use arthro::scenarios::Wrench;
-use arthro::scenarios::driver::channels;
+use arthro::scenarios::{Series, Wrench};
 
 use super::inputs::{load_implant, measured_loads, nominal_input};
 use super::report::{NominalSummary, render};
@@ -16,6 +15,7 @@ use super::sims::{
 use super::{BatchTiming, FreglyImplant, Outcome, axial_at_cop, figures, tables};
 use crate::Error;
 use crate::implant::ElementSizes;
+use crate::study::{SimulationFailure, series};
 
 /// The command's settings (see `reproductions fregly-sensitivity --help`).
 #[derive(Debug, Clone)]
@@ -45,14 +45,8 @@ fn timing(what: &str, runs: &[Run], wall_seconds: f64) -> BatchTiming {
     }
 }
 
-fn failure_lines(runs: &[Run]) -> Vec<String> {
-    runs.iter()
-        .filter_map(|r| {
-            r.message
-                .as_ref()
-                .map(|m| format!("{}: {m}", r.case.name()))
-        })
-        .collect()
+fn failures_of(runs: &[Run]) -> Vec<SimulationFailure> {
+    runs.iter().filter_map(|r| r.failure.clone()).collect()
 }
 
 /// The force-weighted mean ML position (x, mm) of a side's centre of pressure over the
@@ -62,11 +56,7 @@ fn mean_cop_x(run: &Run, side: usize) -> Result<f64, Error> {
         .output
         .as_ref()
         .ok_or_else(|| Error::Input("the nominal simulation did not run".into()))?;
-    let name = [channels::COP_MEDIAL_ML, channels::COP_LATERAL_ML][side];
-    let x = sim
-        .output
-        .values(name)
-        .ok_or_else(|| Error::Input(format!("the driver's output has no `{name}`")))?;
+    let x = series(sim, [Series::CopMedialMl, Series::CopLateralMl][side])?;
     let (mut sum, mut weight) = (0.0, 0.0);
     for ((x, f), ok) in x
         .iter()
@@ -143,11 +133,15 @@ impl Job {
             std::slice::from_ref(&nominal),
             t0.elapsed().as_secs_f64(),
         )];
-        let mut failures = failure_lines(std::slice::from_ref(&nominal));
+        let mut failures = failures_of(std::slice::from_ref(&nominal));
         let Some(nominal_sim) = &nominal.output else {
             return Err(Error::Input(format!(
                 "the nominal simulation could not run: {}",
-                nominal.message.clone().unwrap_or_default()
+                nominal
+                    .failure
+                    .as_ref()
+                    .map(ToString::to_string)
+                    .unwrap_or_default()
             )));
         };
         let nominal_q = coordinates_of(nominal_sim)?;
@@ -191,7 +185,7 @@ impl Job {
             let t = Instant::now();
             let done = run_batch(&model, &perfect, &batch, None, what, self.progress);
             batches.push(timing(what, &done, t.elapsed().as_secs_f64()));
-            failures.extend(failure_lines(&done));
+            failures.extend(failures_of(&done));
             runs.extend(done);
         }
 

@@ -32,6 +32,7 @@ pub mod tables;
 
 use std::path::PathBuf;
 
+pub use crate::study::SimulationFailure;
 pub use inputs::{FreglyImplant, SYNTHETIC_TRIAL, axial_and_cop, axial_at_cop};
 pub use job::Job;
 
@@ -55,9 +56,8 @@ pub struct BatchTiming {
 pub struct Outcome {
     /// Simulations run (the nominal and the check included).
     pub simulations: usize,
-    /// One line per failed simulation (name, first failed frame, why); the run counts as
-    /// failed when this is not empty.
-    pub failures: Vec<String>,
+    /// The failed simulations; the run counts as failed when this is not empty.
+    pub failures: Vec<SimulationFailure>,
     /// Per batch timing.
     pub timing: Vec<BatchTiming>,
     /// Wall time of everything (inputs, simulations, outputs), s.

@@ -3,10 +3,10 @@
 
 use std::fmt::Write as _;
 
-use super::BatchTiming;
 use super::paper;
 use super::sims::{Run, TABLE3_DOFS, TABLE12_DOFS};
 use super::tables::{Row, SIDES, Tables};
+use super::{BatchTiming, SimulationFailure};
 
 /// What the report says about the nominal simulation and the inputs.
 pub(crate) struct NominalSummary {
@@ -300,7 +300,7 @@ pub(crate) fn conclusions(t: &Tables) -> Vec<Claim> {
 pub(crate) fn render(
     t: &Tables,
     s: &NominalSummary,
-    failures: &[String],
+    failures: &[SimulationFailure],
     batches: &[BatchTiming],
     wall_seconds: f64,
 ) -> String {

@@ -10,6 +10,7 @@ use arthro::scenarios::{
 };
 
 use crate::Error;
+use crate::study::{SimulationFailure, series};
 
 /// The DOFs of Tables 1 and 2 in the paper's row order, with their row labels (AA is VV).
 pub const TABLE12_DOFS: [(&str, Dof); 6] = [
@@ -212,8 +213,8 @@ pub(crate) struct Run {
     pub contact: Contact,
     /// Failed frames (0-based).
     pub failed: Vec<usize>,
-    /// The first failure, for the failure list.
-    pub message: Option<String>,
+    /// The failure, for the failure list (none when every frame counts).
+    pub failure: Option<SimulationFailure>,
     /// Newton iterations in all.
     pub iterations: usize,
 }
@@ -228,11 +229,26 @@ fn failed(case: &Case, outcome: &FrameStatus) -> bool {
     }
 }
 
-fn channel(sim: &SimulatedTrial, series: Series) -> Vec<f64> {
-    sim.series(series).to_vec()
+/// The medial and lateral contact series of `sim`, frames that `valid` says count.
+fn contact(sim: &SimulatedTrial, valid: Vec<bool>) -> Result<Contact, Error> {
+    Ok(Contact {
+        force: [
+            series(sim, Series::ForceMedial)?,
+            series(sim, Series::ForceLateral)?,
+        ],
+        pressure: [
+            series(sim, Series::PeakPressureMedial)?,
+            series(sim, Series::PeakPressureLateral)?,
+        ],
+        area: [
+            series(sim, Series::AreaMedial)?,
+            series(sim, Series::AreaLateral)?,
+        ],
+        valid,
+    })
 }
 
-fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
+fn reduce(case: Case, frames: usize, result: Result<SimulatedTrial, ScenarioError>) -> Run {
     let sim = match result {
         Ok(s) => s,
         Err(e) => {
@@ -241,43 +257,30 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
                 output: None,
                 contact: Contact::default(),
                 failed: vec![0],
-                message: Some(e.to_string()),
+                failure: Some(SimulationFailure::not_run(case.name(), frames, &e)),
                 iterations: 0,
             };
         }
     };
+    let counts = |f: &arthro::scenarios::FrameReport| failed(&case, &f.status);
     let failed_frames: Vec<usize> = sim
         .frames
         .iter()
-        .filter(|f| failed(&case, &f.status))
+        .filter(|f| counts(f))
         .map(|f| f.frame)
         .collect();
-    let message = failed_frames.first().map(|&k| {
-        format!(
-            "{} ({} failed frames of {})",
-            sim.frames[k],
-            failed_frames.len(),
-            sim.frames.len()
-        )
-    });
+    let mut failure = SimulationFailure::of_frames(case.name(), &sim, counts);
     let mut valid = vec![true; sim.frames.len()];
     for &k in &failed_frames {
         valid[k] = false;
     }
-    let contact = Contact {
-        force: [
-            channel(&sim, Series::ForceMedial),
-            channel(&sim, Series::ForceLateral),
-        ],
-        pressure: [
-            channel(&sim, Series::PeakPressureMedial),
-            channel(&sim, Series::PeakPressureLateral),
-        ],
-        area: [
-            channel(&sim, Series::AreaMedial),
-            channel(&sim, Series::AreaLateral),
-        ],
-        valid,
+    let (contact, failed_frames) = match contact(&sim, valid) {
+        Ok(c) => (c, failed_frames),
+        // Never silently dropped: an unreadable output fails every frame of the run.
+        Err(e) => {
+            failure = Some(SimulationFailure::unreadable(case.name(), &sim, &e));
+            (Contact::default(), (0..sim.frames.len()).collect())
+        }
     };
     Run {
         case,
@@ -285,7 +288,7 @@ fn reduce(case: Case, result: Result<SimulatedTrial, ScenarioError>) -> Run {
         output: Some(sim),
         contact,
         failed: failed_frames,
-        message,
+        failure,
     }
 }
 
@@ -319,7 +322,7 @@ pub(crate) fn run_batch(
     plans
         .iter()
         .zip(results)
-        .map(|(p, r)| reduce(p.case, r))
+        .map(|(p, r)| reduce(p.case, trial.len(), r))
         .collect()
 }
 

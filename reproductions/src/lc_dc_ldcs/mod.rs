@@ -26,6 +26,7 @@ use arthro::scenarios::{Preset, Progress, TrialJob, simulate_batch};
 use crate::Error;
 use crate::implant::LoadedImplant;
 
+pub use crate::study::SimulationFailure;
 pub use inputs::{TrialInput, load_trials};
 pub use job::{Job, QUICK_TRIALS};
 
@@ -89,29 +90,6 @@ impl FromStr for FilterReading {
 /// The low-pass cut-off of the paper, Hz (papers.md A, "Data and processing").
 pub const CUTOFF_HZ: f64 = 6.0;
 
-/// One (trial, scenario) simulation that failed.
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimulationFailure {
-    /// Trial name (file stem).
-    pub trial: String,
-    /// Scenario label.
-    pub scenario: &'static str,
-    /// 0-based frame of the first failure.
-    pub frame: usize,
-    /// What happened.
-    pub message: String,
-}
-
-impl std::fmt::Display for SimulationFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} {}: frame {}: {}",
-            self.trial, self.scenario, self.frame, self.message
-        )
-    }
-}
-
 /// Timing of one scenario over all trials.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScenarioTiming {
@@ -158,7 +136,7 @@ pub struct StudyOptions {
 pub(crate) struct Batch {
     pub trials: Vec<TrialInput>,
     /// `results[trial][scenario]`.
-    pub results: Vec<Vec<Result<run::Simulated, run::Failure>>>,
+    pub results: Vec<Vec<Result<run::Simulated, SimulationFailure>>>,
     pub timing: Vec<ScenarioTiming>,
     pub wall_seconds: f64,
 }
@@ -193,10 +171,14 @@ pub(crate) fn simulate_all(
     let start = Instant::now();
     let outputs = simulate_batch(&batch, &run::driver_options(), &clock);
     clock.bar.finish_and_clear();
-    let done: Vec<(Result<run::Simulated, run::Failure>, f64)> = outputs
+    let done: Vec<(Result<run::Simulated, SimulationFailure>, f64)> = outputs
         .into_iter()
         .zip(clock.seconds())
-        .map(|(r, secs)| (run::reduce(r), secs))
+        .zip(&jobs)
+        .map(|((r, secs), &(t, s))| {
+            let name = format!("{} {}", filtered[t].name, label(SCENARIOS[s]));
+            (run::reduce(name, filtered[t].measured.len(), r), secs)
+        })
         .collect();
     let wall_seconds = start.elapsed().as_secs_f64();
     let mut timing: Vec<ScenarioTiming> = SCENARIOS
@@ -275,20 +257,12 @@ fn has_complete(batch: &Batch) -> bool {
 }
 
 pub(crate) fn failures(batch: &Batch) -> Vec<SimulationFailure> {
-    let mut out = Vec::new();
-    for (t, per) in batch.trials.iter().zip(&batch.results) {
-        for (s, r) in per.iter().enumerate() {
-            if let Err(f) = r {
-                out.push(SimulationFailure {
-                    trial: t.name.clone(),
-                    scenario: label(SCENARIOS[s]),
-                    frame: f.frame,
-                    message: f.message.clone(),
-                });
-            }
-        }
-    }
-    out
+    batch
+        .results
+        .iter()
+        .flatten()
+        .filter_map(|r| r.as_ref().err().cloned())
+        .collect()
 }
 
 /// Runs the study on `trials` (the main data set) and, for each `(scale, trials)` of
@@ -317,7 +291,7 @@ pub fn run_study(
         let batch = simulate_all(trials, implant, options, &format!("error x{scale}"))?;
         simulations += batch.trials.len() * SCENARIOS.len();
         all_failures.extend(failures(&batch).into_iter().map(|mut f| {
-            f.trial = format!("{} (error x{scale})", f.trial);
+            f.simulation = format!("{} (error x{scale})", f.simulation);
             f
         }));
         extra.push((scale, batch));

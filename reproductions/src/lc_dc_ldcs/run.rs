@@ -4,7 +4,7 @@
 use arthro::data::CanonicalChannel;
 use arthro::scenarios::{DriverOptions, ScenarioError, Series, SimulatedTrial};
 
-use crate::study::solver_options;
+use crate::study::{SimulationFailure, series, solver_options};
 
 /// The per-frame outputs of one simulation (public units: deg, mm, N, N*m).
 #[derive(Debug, Clone, Default)]
@@ -23,13 +23,6 @@ pub(crate) struct Simulated {
     pub iterations: usize,
 }
 
-/// The first frame that failed, for the failure list.
-#[derive(Debug, Clone)]
-pub(crate) struct Failure {
-    pub frame: usize,
-    pub message: String,
-}
-
 /// The driver's settings of every simulation of the study.
 pub(crate) fn driver_options() -> DriverOptions {
     DriverOptions {
@@ -40,37 +33,28 @@ pub(crate) fn driver_options() -> DriverOptions {
 
 /// One simulation of a preset over a trial (right knee, filtered), from arthro-scenarios'
 /// batch runner, reduced to the study's series. A simulation with any frame that did not
-/// converge is a [`Failure`] naming the first such frame.
-pub(crate) fn reduce(result: Result<SimulatedTrial, ScenarioError>) -> Result<Simulated, Failure> {
-    let sim = result.map_err(|e| Failure {
-        frame: 0,
-        message: e.to_string(),
-    })?;
-    let failed = sim.failures();
-    if let Some(f) = failed.first() {
-        return Err(Failure {
-            frame: f.frame,
-            message: format!(
-                "{} after {} iterations, largest residual {:.3e} in {} ({} failed frames in all)",
-                f.status,
-                f.iterations,
-                f.worst_residual,
-                f.worst_dof.name(),
-                failed.len()
-            ),
-        });
+/// converge, or whose output lacks a series, is a [`SimulationFailure`] named `name`.
+pub(crate) fn reduce(
+    name: String,
+    frames: usize,
+    result: Result<SimulatedTrial, ScenarioError>,
+) -> Result<Simulated, SimulationFailure> {
+    let sim = result.map_err(|e| SimulationFailure::not_run(name.clone(), frames, &e))?;
+    if let Some(f) = SimulationFailure::of_unconverged(name.clone(), &sim) {
+        return Err(f);
     }
-    let series = |s: Series| sim.series(s).to_vec();
-    let channels = CanonicalChannel::ALL
-        .iter()
-        .map(|c| series(Series::Canonical(*c)))
-        .collect();
-    Ok(Simulated {
-        frames: sim.frames.len(),
-        iterations: sim.frames.iter().map(|f| f.iterations).sum(),
-        cop_ap_mm: series(Series::CopAp),
-        spring_ap_n: series(Series::SpringAp),
-        spring_ie_nm: series(Series::SpringIe),
-        channels,
-    })
+    let read = || -> Result<Simulated, crate::Error> {
+        Ok(Simulated {
+            frames: sim.frames.len(),
+            iterations: sim.frames.iter().map(|f| f.iterations).sum(),
+            cop_ap_mm: series(&sim, Series::CopAp)?,
+            spring_ap_n: series(&sim, Series::SpringAp)?,
+            spring_ie_nm: series(&sim, Series::SpringIe)?,
+            channels: CanonicalChannel::ALL
+                .iter()
+                .map(|c| series(&sim, Series::Canonical(*c)))
+                .collect::<Result<_, _>>()?,
+        })
+    };
+    read().map_err(|e| SimulationFailure::unreadable(name, &sim, &e))
 }

@@ -161,7 +161,7 @@ mod tests {
             svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
             "{svg}"
         );
-        assert!(svg.contains(">t</text>"), "{svg}");
+        assert!(svg.contains("\nt\n</text>"), "{svg}");
         let dir = tempfile::tempdir().unwrap();
         // A symbolic link at the figure's path is refused and left as it is.
         let target = dir.path().join("elsewhere.svg");

@@ -30,6 +30,7 @@ use arthro::geometry::JointCoordinates;
 use crate::Error;
 use crate::implant::LoadedImplant;
 
+pub use crate::study::SimulationFailure;
 pub use job::{ACTIVITIES, Job};
 
 /// The sweep of the paper: -5 to 19 deg in 2 deg steps (13 models), deg.
@@ -52,31 +53,6 @@ pub struct ActivityInput {
     pub source: String,
     /// The trial (canonical channels, right knee, low-passed).
     pub trial: Trial,
-}
-
-/// One simulation with failed frames (or that could not run).
-#[derive(Debug, Clone, PartialEq)]
-pub struct SimulationFailure {
-    /// Activity label.
-    pub activity: &'static str,
-    /// Slope, deg.
-    pub slope_deg: f64,
-    /// Frames that did not converge.
-    pub failed_frames: usize,
-    /// Frames of the trial.
-    pub frames: usize,
-    /// The first failure.
-    pub message: String,
-}
-
-impl std::fmt::Display for SimulationFailure {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(
-            f,
-            "{} slope {:+} deg: {} of {} frames failed; {}",
-            self.activity, self.slope_deg, self.failed_frames, self.frames, self.message
-        )
-    }
 }
 
 /// What a run did.

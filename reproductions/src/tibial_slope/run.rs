@@ -11,10 +11,12 @@ use arthro::scenarios::{
     simulate_batch,
 };
 
+use crate::study::{SimulationFailure, ligament_tension, series};
+
+use super::ActivityInput;
 use super::ligaments::Bundle;
 use super::model::{joint_model, scenario, solver_options, start, trial_at_slope};
 use super::transform::SlopeTransform;
-use super::{ActivityInput, SimulationFailure};
 use crate::Error;
 use crate::implant::LoadedImplant;
 
@@ -66,34 +68,34 @@ fn ap_in_bone(sim: &SimulatedTrial, slope: &SlopeTransform) -> Vec<f64> {
         .collect()
 }
 
-fn series(
+/// The series the tables and figures use, read from the driver's output (every ligament
+/// bundle's tension summed per ligament).
+fn reduce(
     sim: &SimulatedTrial,
     bundles: &[Bundle],
     slope: &SlopeTransform,
-) -> Result<Series, String> {
-    let mut ligament_n = vec![vec![0.0; sim.output.len()]; super::LIGAMENTS.len()];
+) -> Result<Series, Error> {
+    let mut ligament_n = vec![vec![0.0; sim.frames.len()]; super::LIGAMENTS.len()];
     for b in bundles {
-        let f = sim
-            .ligament_tension(&b.name)
-            .ok_or_else(|| format!("the model has no ligament `{}`", b.name))?;
+        let f = ligament_tension(sim, &b.name)?;
         if let Some(i) = super::LIGAMENTS.iter().position(|l| *l == b.ligament) {
             for (acc, v) in ligament_n[i].iter_mut().zip(f) {
                 *acc += v;
             }
         }
     }
-    let out = |s: Out| sim.series(s).to_vec();
+    let canonical = |c: CanonicalChannel| series(sim, Out::Canonical(c));
     Ok(Series {
-        ap_mm: out(Out::Canonical(CanonicalChannel::Ap)),
+        ap_mm: canonical(CanonicalChannel::Ap)?,
         ap_bone_mm: ap_in_bone(sim, slope),
-        ie_deg: out(Out::Canonical(CanonicalChannel::Ie)),
-        cop_medial_ap_mm: out(Out::CopMedialAp),
-        cop_lateral_ap_mm: out(Out::CopLateralAp),
-        force_ap_n: out(Out::Canonical(CanonicalChannel::ForceAp)),
-        force_si_n: out(Out::Canonical(CanonicalChannel::ForceSi)),
-        moment_fe_nm: out(Out::Canonical(CanonicalChannel::MomentFe)),
-        moment_aa_nm: out(Out::Canonical(CanonicalChannel::MomentAa)),
-        moment_ie_nm: out(Out::Canonical(CanonicalChannel::MomentIe)),
+        ie_deg: canonical(CanonicalChannel::Ie)?,
+        cop_medial_ap_mm: series(sim, Out::CopMedialAp)?,
+        cop_lateral_ap_mm: series(sim, Out::CopLateralAp)?,
+        force_ap_n: canonical(CanonicalChannel::ForceAp)?,
+        force_si_n: canonical(CanonicalChannel::ForceSi)?,
+        moment_fe_nm: canonical(CanonicalChannel::MomentFe)?,
+        moment_aa_nm: canonical(CanonicalChannel::MomentAa)?,
+        moment_ie_nm: canonical(CanonicalChannel::MomentIe)?,
         ligament_n,
         converged: sim.frames.iter().map(|f| f.status.is_converged()).collect(),
         iterations: sim.frames.iter().map(|f| f.iterations).sum(),
@@ -159,41 +161,21 @@ pub(crate) fn simulate(
             let r = it
                 .next()
                 .ok_or_else(|| Error::Input("the batch lost a result".into()))?;
+            let name = format!("{} slope {slope:+} deg", input.label);
             let entry = match r {
                 Ok(sim) => {
-                    let failed = sim.failures();
-                    if let Some(f) = failed.first() {
-                        failures.push(SimulationFailure {
-                            activity: input.label,
-                            slope_deg: *slope,
-                            failed_frames: failed.len(),
-                            frames: sim.frames.len(),
-                            message: format!("first at {f}"),
-                        });
-                    }
+                    failures.extend(SimulationFailure::of_unconverged(name.clone(), &sim));
                     frames += sim.frames.len();
-                    let s = series(&sim, bundles, &SlopeTransform::k5r(*slope));
+                    let s = reduce(&sim, bundles, &SlopeTransform::k5r(*slope));
                     match &s {
                         Ok(x) => iterations += x.iterations,
                         // Never silently dropped: an unreadable output counts as a failure.
-                        Err(e) => failures.push(SimulationFailure {
-                            activity: input.label,
-                            slope_deg: *slope,
-                            failed_frames: sim.frames.len(),
-                            frames: sim.frames.len(),
-                            message: e.clone(),
-                        }),
+                        Err(e) => failures.push(SimulationFailure::unreadable(name, &sim, e)),
                     }
-                    s
+                    s.map_err(|e| e.to_string())
                 }
                 Err(e) => {
-                    failures.push(SimulationFailure {
-                        activity: input.label,
-                        slope_deg: *slope,
-                        failed_frames: input.trial.len(),
-                        frames: input.trial.len(),
-                        message: e.to_string(),
-                    });
+                    failures.push(SimulationFailure::not_run(name, input.trial.len(), &e));
                     Err(e.to_string())
                 }
             };
