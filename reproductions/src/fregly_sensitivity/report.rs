@@ -124,7 +124,7 @@ fn row<'a>(t: &'a Tables, table: usize, case: &str) -> Option<&'a [f64; 3]> {
         .and_then(|r| r.values.as_ref())
 }
 
-use crate::study::{Claim, ClaimCounts, Judged, within_factor};
+use crate::study::{Claim, ClaimCounts, ClaimsTable, Judged, within_factor};
 
 fn claim(
     claim: String,
@@ -296,7 +296,7 @@ pub(crate) fn conclusions(t: &Tables) -> Vec<Claim> {
     out
 }
 
-/// The report's Markdown.
+/// The report's Markdown: one section after the other.
 pub(crate) fn render(
     t: &Tables,
     s: &NominalSummary,
@@ -304,6 +304,21 @@ pub(crate) fn render(
     batches: &[BatchTiming],
     wall_seconds: f64,
 ) -> String {
+    [
+        heading(failures, batches),
+        claims_section(t),
+        inputs(s),
+        nominal(s),
+        tables(t),
+        liftoff(t),
+        figures(),
+        failures_section(failures),
+        timing(batches, wall_seconds),
+    ]
+    .concat()
+}
+
+fn heading(failures: &[SimulationFailure], batches: &[BatchTiming]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -323,6 +338,11 @@ pub(crate) fn render(
             failures.len()
         );
     }
+    out
+}
+
+fn claims_section(t: &Tables) -> String {
+    let mut out = String::new();
     let claims = conclusions(t);
     let _ = writeln!(
         out,
@@ -330,20 +350,13 @@ pub(crate) fn render(
         ClaimCounts::of(&claims).sentence()
     );
     out.push_str(
-        "| claim (paper) | paper | ours | direction | magnitude (test) |\n|---|---|---|---|---|\n",
+        &ClaimsTable {
+            claim_heading: "claim (paper)",
+            ids: None,
+            by_construction: false,
+        }
+        .render(&claims),
     );
-    for k in &claims {
-        let _ = writeln!(
-            out,
-            "| {} | {} | {} | {} | {} ({}) |",
-            k.claim,
-            k.paper,
-            k.ours,
-            k.direction.word(),
-            k.magnitude.word(),
-            k.threshold
-        );
-    }
     out.push_str(
         "\nDirection: which DOFs change contact most, whether load control shrinks the changes, \
          as the paper states its conclusions. Magnitude: our % change within a factor 2 of the \
@@ -351,7 +364,11 @@ pub(crate) fn render(
          loads and the nominal contact, none of which we have. No claim holds by construction: \
          each compares perturbed with nominal simulations.\n\n",
     );
+    out
+}
 
+fn inputs(s: &NominalSummary) -> String {
+    let mut out = String::new();
     out.push_str("## Inputs\n\n");
     let _ = writeln!(out, "- Trial: {} ({} frames).", s.provenance, s.frames);
     let _ = writeln!(out, "- Implant: {}.", s.implant);
@@ -419,7 +436,11 @@ pub(crate) fn render(
          Signed values per side and offset are in `changes.csv`. Lift-off (`liftoff.csv`): \
          frames in which a side that is in contact in the nominal run has no element in contact.\n\n",
     );
+    out
+}
 
+fn nominal(s: &NominalSummary) -> String {
+    let mut out = String::new();
     out.push_str("## Nominal simulation\n\n| | medial | lateral |\n|---|---|---|\n");
     let _ = writeln!(
         out,
@@ -452,7 +473,11 @@ pub(crate) fn render(
         );
     }
     out.push('\n');
+    out
+}
 
+fn tables(t: &Tables) -> String {
+    let mut out = String::new();
     out.push_str("## Tables (maximum % change of the maximum over the cycle)\n\n");
     let titles = [
         "all DOFs prescribed, offsets +-0.1 mm or deg",
@@ -481,7 +506,11 @@ pub(crate) fn render(
         col_max(1),
         col_max(2)
     );
+    out
+}
 
+fn liftoff(t: &Tables) -> String {
+    let mut out = String::new();
     out.push_str("## Lift-off (frames per side, - offset / + offset)\n\n");
     out.push_str("| analysis | case | medial | lateral |\n|---|---|---|---|\n");
     let mut seen: Vec<(u8, &str)> = Vec::new();
@@ -510,12 +539,18 @@ pub(crate) fn render(
         );
     }
     let _ = writeln!(out, "\nSides: {}.\n", SIDES.join(", "));
+    out
+}
 
-    out.push_str(
+fn figures() -> String {
+    String::from(
         "## Figures\n\n`figure2.svg` ... `figure5.svg` (analyses 1-4): medial and lateral \
          contact force over the cycle, the nominal curve and the range over the offsets shaded.\n\n",
-    );
+    )
+}
 
+fn failures_section(failures: &[SimulationFailure]) -> String {
+    let mut out = String::new();
     out.push_str("## Failures\n\n");
     if failures.is_empty() {
         out.push_str("None.\n\n");
@@ -525,7 +560,11 @@ pub(crate) fn render(
         }
         out.push('\n');
     }
+    out
+}
 
+fn timing(batches: &[BatchTiming], wall_seconds: f64) -> String {
+    let mut out = String::new();
     out.push_str("## Timing\n\n| batch | simulations | frames | Newton iterations | wall time (s) |\n|---|---|---|---|---|\n");
     for b in batches {
         let _ = writeln!(

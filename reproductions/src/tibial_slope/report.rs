@@ -8,7 +8,7 @@ use super::tables::{Computed, OUTPUTS, SWEEP_HEADER};
 use super::transform::BASELINE_SLOPE_DEG;
 use super::{ActivityInput, LIGAMENTS, StudyOptions};
 use crate::implant::LoadedImplant;
-use crate::study::{Claim, ClaimCounts, Judged, correlation_holds};
+use crate::study::{Claim, ClaimCounts, ClaimsTable, Judged, correlation_holds};
 
 /// |r_s| at or above which we call a correlation strong (our threshold; the paper's "strongly
 /// correlated" moments have |r_s| of 0.90-1.00).
@@ -350,6 +350,7 @@ pub(crate) fn findings(b: &Batch, c: &Computed) -> Vec<(&'static str, Claim)> {
     v
 }
 
+/// The report: one section after the other.
 pub(crate) fn render(
     b: &Batch,
     c: &Computed,
@@ -358,8 +359,19 @@ pub(crate) fn render(
     inputs: &[ActivityInput],
     options: &StudyOptions,
 ) -> String {
+    [
+        heading(b),
+        findings_section(b, c),
+        model(bundles, implant, inputs, options),
+        convergence(b, c),
+        sweep_table(c),
+        spearman_table(b, c),
+    ]
+    .concat()
+}
+
+fn heading(b: &Batch) -> String {
     let mut r = String::new();
-    let acts: Vec<&str> = b.activities.iter().map(|a| a.label).collect();
     let _ = writeln!(
         r,
         "# Guo et al. 2024: posterior tibial slope, joint-level reproduction\n"
@@ -373,29 +385,23 @@ pub(crate) fn render(
         b.slopes_deg.len() * b.activities.len(),
         b.failures.len()
     );
+    r
+}
 
+fn findings_section(b: &Batch, c: &Computed) -> String {
+    let mut r = String::new();
     let findings = findings(b, c);
     let claims: Vec<Claim> = findings.iter().map(|(_, k)| k.clone()).collect();
     let _ = writeln!(r, "## Findings of the paper beside ours\n");
     let _ = writeln!(r, "{}\n", ClaimCounts::of(&claims).sentence());
-    let _ = writeln!(
-        r,
-        "| # | finding (papers.md C) | paper | ours | direction | magnitude (test) | by construction |"
+    r.push_str(
+        &ClaimsTable {
+            claim_heading: "finding (papers.md C)",
+            ids: Some(findings.iter().map(|(id, _)| id.to_string()).collect()),
+            by_construction: true,
+        }
+        .render(&claims),
     );
-    let _ = writeln!(r, "|---|---|---|---|---|---|---|");
-    for (id, k) in &findings {
-        let _ = writeln!(
-            r,
-            "| {id} | {} | {} | {} | {} | {} ({}) | {} |",
-            k.claim,
-            k.paper,
-            k.ours,
-            k.direction.word(),
-            k.magnitude.word(),
-            k.threshold,
-            if k.by_construction { "yes" } else { "no" }
-        );
-    }
     let _ = writeln!(
         r,
         "\nDirection: the sign of the trend the paper states (rows 1a, 1b and 2 need |r_s| >= \
@@ -421,7 +427,16 @@ pub(crate) fn render(
          along the femoral component's posterior arc (anteriorly for less flexion).\n",
         100.0 * NEARLY_UNCHANGED
     );
+    r
+}
 
+fn model(
+    bundles: &[Bundle],
+    implant: &LoadedImplant,
+    inputs: &[ActivityInput],
+    options: &StudyOptions,
+) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "## Model\n");
     let _ = writeln!(r, "- Implant: {}.", implant.description);
     let _ = writeln!(
@@ -477,7 +492,11 @@ pub(crate) fn render(
             i.trial.len()
         );
     }
+    r
+}
 
+fn convergence(b: &Batch, c: &Computed) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "\n## Convergence\n");
     for (a, used, n) in &c.frames_used {
         let _ = writeln!(
@@ -501,7 +520,11 @@ pub(crate) fn render(
         "\n{} frames, {} Newton iterations, {:.1} s wall time for the batch.\n",
         b.frames, b.iterations, b.wall_seconds
     );
+    r
+}
 
+fn sweep_table(c: &Computed) -> String {
+    let mut r = String::new();
     let _ = writeln!(r, "## sweep.csv\n");
     let cols: Vec<&str> = SWEEP_HEADER.split(',').collect();
     let _ = writeln!(r, "| {} |", cols.join(" | "));
@@ -516,6 +539,12 @@ pub(crate) fn render(
             vals.join(" | ")
         );
     }
+    r
+}
+
+fn spearman_table(b: &Batch, c: &Computed) -> String {
+    let acts: Vec<&str> = b.activities.iter().map(|a| a.label).collect();
+    let mut r = String::new();
     let _ = writeln!(r, "\n## spearman.csv (r_s with the slope)\n");
     let _ = writeln!(r, "| output | {} |", acts.join(" | "));
     let _ = writeln!(r, "|---|{}", "---|".repeat(acts.len()));
