@@ -6,7 +6,7 @@ use std::process::{Command, Output};
 
 use arthro_contact::nalgebra::{Point3, Vector3};
 use arthro_geometry::primitives::{plane_patch, sphere_cap};
-use arthro_geometry::{CapSize, Facing, LengthUnit, PlanePatch, SphereCap, TriMesh, write_stl};
+use arthro_geometry::{CapSize, Facing, LengthUnit, PlanePatch, SphereCap, TriMesh, write_stl_to};
 
 fn arthro(args: &[&str], dir: &Path) -> Output {
     Command::new(env!("CARGO_BIN_EXE_arthro"))
@@ -63,13 +63,14 @@ fn femur_cap() -> TriMesh {
 
 /// A flat insert and a 30 mm sphere (mm) in `dir`.
 fn meshes(dir: &Path) {
-    write_stl(
-        dir.join("insert.stl"),
-        &insert_patch(),
-        LengthUnit::Millimetre,
-    )
+    arthro_data::write_atomic(&dir.join("insert.stl"), |w| {
+        write_stl_to(w, &insert_patch(), LengthUnit::Millimetre)
+    })
     .unwrap();
-    write_stl(dir.join("femur.stl"), &femur_cap(), LengthUnit::Millimetre).unwrap();
+    arthro_data::write_atomic(&dir.join("femur.stl"), |w| {
+        write_stl_to(w, &femur_cap(), LengthUnit::Millimetre)
+    })
+    .unwrap();
 }
 
 fn contact(extra: &[&str]) -> Vec<String> {
@@ -195,17 +196,13 @@ fn a_mesh_of_implausible_size_for_its_unit_is_refused_unless_allowed() {
     assert!(err.contains("read in m"), "{err}");
     assert!(err.contains("--allow-any-size"), "{err}");
     // A metre mesh read as millimetres: 0.014 mm across.
-    write_stl(
-        dir.path().join("insert.stl"),
-        &insert_patch(),
-        LengthUnit::Metre,
-    )
+    arthro_data::write_atomic(&dir.path().join("insert.stl"), |w| {
+        write_stl_to(w, &insert_patch(), LengthUnit::Metre)
+    })
     .unwrap();
-    write_stl(
-        dir.path().join("femur.stl"),
-        &femur_cap(),
-        LengthUnit::Metre,
-    )
+    arthro_data::write_atomic(&dir.path().join("femur.stl"), |w| {
+        write_stl_to(w, &femur_cap(), LengthUnit::Metre)
+    })
     .unwrap();
     let a = contact(&["--units", "mm"]);
     let err = fails(&refs(&a), dir.path());
@@ -405,6 +402,29 @@ fn outputs_that_are_inputs_links_or_read_only_are_refused() {
                 & 0o777;
             assert_eq!(m, expected, "{f}: {m:o}");
         }
+        // ... and refuses a symbolic link at a mesh's path as every output (arthro-data's one
+        // path check), leaving the link as it was.
+        std::fs::remove_file(d.join("imp").join("femur.stl")).unwrap();
+        std::os::unix::fs::symlink(d.join("elsewhere.stl"), d.join("imp").join("femur.stl"))
+            .unwrap();
+        let err = fails(
+            &[
+                "mesh",
+                "implant",
+                "--preset",
+                "cruciate-retaining",
+                "--element-size",
+                "2",
+                "--out-dir",
+                "imp",
+            ],
+            d,
+        );
+        assert!(
+            err.contains("femur.stl") && err.contains("symbolic link"),
+            "{err}"
+        );
+        assert!(!d.join("elsewhere.stl").exists());
     }
     // The missing-folder error comes before any work and names the folder.
     let err = fails(&refs(&filter("nowhere/out.csv")), d);

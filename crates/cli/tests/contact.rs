@@ -6,7 +6,7 @@ use std::process::Command;
 
 use arthro_contact::nalgebra::{Point3, Vector3};
 use arthro_geometry::primitives::{plane_patch, sphere_cap};
-use arthro_geometry::{CapSize, Facing, LengthUnit, PlanePatch, SphereCap, write_stl};
+use arthro_geometry::{CapSize, Facing, LengthUnit, PlanePatch, SphereCap, write_stl_to};
 
 /// Writes a flat insert (z = 0, 0.5 mm elements) and a 30 mm sphere resting on the femoral
 /// origin (0.25 mm elements) into `dir`, in `unit`.
@@ -31,8 +31,8 @@ fn write_meshes(dir: &Path, unit: LengthUnit) {
         Facing::Outward,
     )
     .unwrap();
-    write_stl(dir.join("insert.stl"), &insert, unit).unwrap();
-    write_stl(dir.join("femur.stl"), &femur, unit).unwrap();
+    arthro_data::write_atomic(&dir.join("insert.stl"), |w| write_stl_to(w, &insert, unit)).unwrap();
+    arthro_data::write_atomic(&dir.join("femur.stl"), |w| write_stl_to(w, &femur, unit)).unwrap();
 }
 
 fn run(dir: &Path, extra: &[&str]) -> std::process::Output {

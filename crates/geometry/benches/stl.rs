@@ -10,7 +10,7 @@ use std::path::PathBuf;
 
 use arthro_geometry::implant::{Implant, Preset};
 use arthro_geometry::stl::parse_stl;
-use arthro_geometry::{LengthUnit, StlOptions, read_stl, write_stl};
+use arthro_geometry::{LengthUnit, StlOptions, read_stl, write_stl_to};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 
 fn input() -> (PathBuf, LengthUnit, Option<tempfile::TempDir>) {
@@ -26,7 +26,9 @@ fn input() -> (PathBuf, LengthUnit, Option<tempfile::TempDir>) {
     let dir = tempfile::tempdir().expect("a temporary directory");
     let path = dir.path().join("femur.stl");
     let imp = Implant::preset(Preset::UltraCongruent).expect("the preset builds");
-    write_stl(&path, imp.femur(), LengthUnit::Millimetre).expect("the temporary file is written");
+    let mut bytes = Vec::new();
+    write_stl_to(&mut bytes, imp.femur(), LengthUnit::Millimetre).expect("the mesh is written");
+    std::fs::write(&path, bytes).expect("the temporary file is written");
     (path, LengthUnit::Millimetre, Some(dir))
 }
 

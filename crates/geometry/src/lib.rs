@@ -12,7 +12,7 @@
 //! | [`joint`] | [`JointCoordinates`], [`Pose`], [`JointJacobian`]: the Grood-Suntay JCS |
 //! | [`mirror`] | right/left reflection of poses, coordinates, vectors and meshes |
 //! | [`mesh`], [`topology`], [`weld`], [`stats`] | [`TriMesh`] and what can be asked of it |
-//! | [`stl`] | [`read_stl`], [`write_stl`], the [`StlReport`] of what was skipped |
+//! | [`stl`] | [`read_stl`], [`write_stl_to`] (any writer), the [`StlReport`] of what was skipped |
 //! | [`primitives`] | plane patch, sphere cap, cylinder patch at a target element size |
 //! | [`implant`] | [`Implant`]: femoral condyles and insert dishes from [`ImplantParams`] |
 //!
@@ -70,7 +70,7 @@ pub use primitives::{CapSize, CylinderPatch, Facing, PlanePatch, SphereCap};
 pub use stats::MeshStats;
 pub use stl::{
     DefectPolicy, KNEE_EXTENT_RANGE_MM, LengthUnit, StlFormat, StlOptions, StlReport,
-    check_knee_size, read_stl, write_stl,
+    check_knee_size, read_stl, write_stl_to,
 };
 pub use wrench::{JacobianDerivative, Wrench};
 

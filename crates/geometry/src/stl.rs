@@ -215,63 +215,6 @@ pub fn parse_stl(
     clean(raw, options)
 }
 
-/// Writes `mesh` as binary STL to `path`, coordinates in `unit`.
-pub fn write_stl(
-    path: impl AsRef<Path>,
-    mesh: &TriMesh,
-    unit: LengthUnit,
-) -> Result<(), GeometryError> {
-    let path = path.as_ref();
-    let io = |source| GeometryError::Io {
-        path: path.to_path_buf(),
-        source,
-    };
-    check_output_path(path)?;
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut builder = tempfile::Builder::new();
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut tmp = builder.tempfile_in(dir).map_err(io)?;
-    {
-        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
-        write_stl_to(&mut w, mesh, unit).map_err(io)?;
-        w.flush().map_err(io)?;
-    }
-    tmp.as_file().sync_all().map_err(io)?;
-    tmp.persist(path).map_err(|e| io(e.error))?;
-    Ok(())
-}
-
-/// Refuses an output path that exists and is not a writable regular file (a symbolic link,
-/// directory, device or read-only file), which writing would replace or could not hold a mesh.
-fn check_output_path(path: &Path) -> Result<(), GeometryError> {
-    let refuse = |what: &str| GeometryError::Io {
-        path: path.to_path_buf(),
-        source: std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("refusing to write the output here: {what}"),
-        ),
-    };
-    match std::fs::symlink_metadata(path) {
-        Err(_) => Ok(()),
-        Ok(m) if m.file_type().is_symlink() => Err(refuse(
-            "it is a symbolic link (give the path of the file it points to)",
-        )),
-        Ok(m) if m.is_dir() => Err(refuse("it is a directory")),
-        Ok(m) if !m.is_file() => Err(refuse(
-            "it is not a regular file (a device, pipe or socket)",
-        )),
-        Ok(m) if m.permissions().readonly() => Err(refuse("the existing file is read-only")),
-        Ok(_) => Ok(()),
-    }
-}
-
 /// Smallest and largest plausible extent of a knee component (mm): the largest side of the
 /// bounding box of a femoral component, insert or inlay lies well inside 5 mm - 0.5 m, while a
 /// millimetre mesh read as metres is a thousand times too large and the reverse a thousand
@@ -298,10 +241,22 @@ pub fn check_knee_size(mesh: &TriMesh, unit: LengthUnit) -> Result<f64, Geometry
     }
 }
 
-/// Writes `mesh` as binary STL to a writer, coordinates in `unit`. The header names the unit
+/// Writes `mesh` as binary STL to any writer, coordinates in `unit`. The header names the unit
 /// (`arthro-geometry binary stl, unit mm`) and never starts with `solid`; facet normals are the
 /// winding normals (zero for zero-area triangles); attributes are 0.
-pub fn write_stl_to<W: Write>(w: &mut W, mesh: &TriMesh, unit: LengthUnit) -> std::io::Result<()> {
+///
+/// To write a file, give it a writer that replaces the file only once it is whole, such as
+/// arthro-data's `write_atomic` (`write_atomic(path, |w| write_stl_to(w, &mesh, unit))`): this
+/// crate writes no files of its own, so the rules for an output path live in one place.
+///
+/// # Errors
+/// The writer's errors, and [`std::io::ErrorKind::InvalidInput`] for a mesh of more triangles
+/// than binary STL counts (2^32 - 1).
+pub fn write_stl_to<W: Write + ?Sized>(
+    w: &mut W,
+    mesh: &TriMesh,
+    unit: LengthUnit,
+) -> std::io::Result<()> {
     let count = u32::try_from(mesh.len()).map_err(|_| {
         std::io::Error::new(
             std::io::ErrorKind::InvalidInput,

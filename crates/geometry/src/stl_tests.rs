@@ -221,11 +221,13 @@ fn write_then_read_round_trips_within_f32_rounding() {
 }
 
 #[test]
-fn write_stl_to_a_file_and_read_it_back() {
+fn written_bytes_in_a_file_read_back() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("square.stl");
     let (m, _) = parse_stl(ASCII_SQUARE.as_bytes(), &mm()).unwrap();
-    write_stl(&path, &m, LengthUnit::Millimetre).unwrap();
+    let mut file = std::fs::File::create(&path).unwrap();
+    write_stl_to(&mut file, &m, LengthUnit::Millimetre).unwrap();
+    drop(file);
     let (back, r) = read_stl(&path, &mm()).unwrap();
     assert_eq!((back.len(), r.format), (2, StlFormat::Binary));
     assert!(matches!(

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use arthro_geometry::implant::{Compartment, Implant, ImplantParams, Preset};
-use arthro_geometry::{DefectPolicy, LengthUnit, MeshStats, StlOptions, read_stl, write_stl};
+use arthro_geometry::{DefectPolicy, LengthUnit, MeshStats, StlOptions, read_stl, write_stl_to};
 
 /// Arguments of `arthro mesh`.
 #[derive(clap::Args, Debug)]
@@ -96,8 +96,9 @@ fn implant(a: ImplantArgs) -> anyhow::Result<()> {
         .with_context(|| format!("creating {}", a.out_dir.display()))?;
     let femur = a.out_dir.join("femur.stl");
     let insert = a.out_dir.join("insert.stl");
-    write_stl(&femur, imp.femur(), LengthUnit::Millimetre)?;
-    write_stl(&insert, imp.insert(), LengthUnit::Millimetre)?;
+    let mm = LengthUnit::Millimetre;
+    arthro_data::write_atomic(&femur, |w| write_stl_to(w, imp.femur(), mm))?;
+    arthro_data::write_atomic(&insert, |w| write_stl_to(w, imp.insert(), mm))?;
     let json = ImplantJson {
         params: imp.params(),
         units: "mm",
