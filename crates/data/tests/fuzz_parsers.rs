@@ -8,6 +8,7 @@
 
 use arthro_data::opensim::parse_storage;
 use arthro_data::{NumericTable, ReadOptions, Trial};
+use arthro_test_support::{edits, line_soup, mutate};
 use proptest::prelude::*;
 
 const TRIAL: &str = "# subject = s1\n# side = left\ntime_s,fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,si_mm,force_ml_N,force_ap_N,force_si_N,moment_fe_Nm,moment_aa_Nm,moment_ie_Nm\n0,1,0,0,0,0,37,0,0,-1000,0,0,0\n0.01,2,0,0,0,0,37,0,0,-1000,0,0,0\n0.02,3,0,0,0,0,37,0,0,-1000,0,0,0\n";
@@ -15,23 +16,6 @@ const TRIAL: &str = "# subject = s1\n# side = left\ntime_s,fe_deg,aa_deg,ie_deg,
 const STO: &str = "Coordinates\nversion=1\nnRows=3\nnColumns=3\ninDegrees=yes\nendheader\ntime\tknee_angle_r\tpelvis_tx\n0\t1\t0.5\n0.01\t2\t0.5\n0.02\t3\t0.5\n";
 
 const STO4: &str = "inDegrees=no\nDataType=double\nversion=3\nOpenSimVersion=4.5\nendheader\ntime\tknee_angle_r\n0\t0.1\n0.01\t0.2\n";
-
-fn mutate(mut bytes: Vec<u8>, edits: &[(u8, usize, u8)]) -> Vec<u8> {
-    for &(kind, pos, b) in edits {
-        let n = bytes.len();
-        let at = if n == 0 { 0 } else { pos % (n + 1) };
-        match kind % 4 {
-            0 if at < n => bytes[at] = b,
-            1 => bytes.insert(at, b),
-            2 if at < n => {
-                bytes.remove(at);
-            }
-            3 => bytes.truncate(at),
-            _ => {}
-        }
-    }
-    bytes
-}
 
 fn parse_all(bytes: &[u8]) {
     for options in [ReadOptions::default(), ReadOptions::allowing_nan()] {
@@ -67,14 +51,13 @@ proptest! {
     }
 
     #[test]
-    fn mutated_files(which in 0usize..3, edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..8)) {
+    fn mutated_files(which in 0usize..3, edits in edits(1..8)) {
         let seed = [TRIAL, STO, STO4][which];
         parse_all(&mutate(seed.as_bytes().to_vec(), &edits));
     }
 
     #[test]
-    fn line_soup(lines in proptest::collection::vec(0usize..LINES.len(), 0..30)) {
-        let text: String = lines.iter().map(|&l| format!("{}\n", LINES[l])).collect();
+    fn lines_in_any_order(text in line_soup(&LINES, 0..30)) {
         parse_all(text.as_bytes());
     }
 }

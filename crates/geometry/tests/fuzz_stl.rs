@@ -8,6 +8,7 @@
 use arthro_geometry::stl::{parse_stl, write_stl_to};
 use arthro_geometry::{DefectPolicy, LengthUnit, StlOptions};
 use arthro_geometry::{PlanePatch, primitives::plane_patch};
+use arthro_test_support::{edits, mutate, token_soup};
 use nalgebra::{Point3, Vector3};
 use proptest::prelude::*;
 
@@ -27,24 +28,6 @@ fn seed_binary() -> Vec<u8> {
 }
 
 const SEED_ASCII: &str = "solid s\n facet normal 0 0 1\n  outer loop\n   vertex 0 0 0\n   vertex 1 0 0\n   vertex 0 1 0\n  endloop\n endfacet\n facet normal 0 0 1\n  outer loop\n   vertex 1 0 0\n   vertex 1 1 0\n   vertex 0 1 0\n  endloop\n endfacet\nendsolid s\n";
-
-/// Applies `(kind, position, byte)` edits: overwrite, insert, delete, or truncate.
-fn mutate(mut bytes: Vec<u8>, edits: &[(u8, usize, u8)]) -> Vec<u8> {
-    for &(kind, pos, b) in edits {
-        let n = bytes.len();
-        let at = if n == 0 { 0 } else { pos % (n + 1) };
-        match kind % 4 {
-            0 if at < n => bytes[at] = b,
-            1 => bytes.insert(at, b),
-            2 if at < n => {
-                bytes.remove(at);
-            }
-            3 => bytes.truncate(at),
-            _ => {}
-        }
-    }
-    bytes
-}
 
 fn parse_all(bytes: &[u8]) {
     for unit in [LengthUnit::Millimetre, LengthUnit::Metre] {
@@ -82,21 +65,17 @@ proptest! {
     }
 
     #[test]
-    fn mutated_binary(edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..8)) {
+    fn mutated_binary(edits in edits(1..8)) {
         parse_all(&mutate(seed_binary(), &edits));
     }
 
     #[test]
-    fn mutated_ascii(edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..8)) {
+    fn mutated_ascii(edits in edits(1..8)) {
         parse_all(&mutate(SEED_ASCII.as_bytes().to_vec(), &edits));
     }
 
     #[test]
-    fn token_soup(tokens in proptest::collection::vec((0usize..WORDS.len(), any::<bool>()), 0..60)) {
-        let text: String = tokens
-            .iter()
-            .map(|&(w, nl)| format!("{}{}", WORDS[w], if nl { "\n" } else { " " }))
-            .collect();
+    fn keywords_in_any_order(text in token_soup(&WORDS, 0..60)) {
         parse_all(text.as_bytes());
     }
 }

@@ -4,13 +4,14 @@
 //!
 //! CI runs proptest's default 256 cases per property; the documented long run is
 //! `PROPTEST_CASES=100000 cargo test --release -p arthro-musculo --test fuzz_osim`
-//! (docs/conventions.md, "Input rules"), which skips the lenhart2015 property: it reads an
-//! 860 kB model per case (tens of ms), so it runs a tenth of the cases in CI; with
-//! `PROPTEST_CASES=100000` it had not finished after 5 minutes (stacks showed it parsing).
+//! (docs/conventions.md, "Input rules"). The lenhart2015 property reads an 860 kB model per
+//! case (tens of ms), so it runs a tenth of the cases, at most 256, whatever `PROPTEST_CASES`
+//! says (with `PROPTEST_CASES=100000` an uncapped run had not finished after 5 minutes).
 
 use std::path::Path;
 
 use arthro_musculo::{Kinematics, parse_model};
+use arthro_test_support::{capped_config, edits, mutate, run_property};
 use proptest::prelude::*;
 
 /// A small model with a pin joint, a body, a muscle path and a ligament: every section the
@@ -60,23 +61,6 @@ const SMALL: &str = r#"<?xml version="1.0" encoding="UTF-8"?>
   </objects></ForceSet>
 </Model></OpenSimDocument>
 "#;
-
-fn mutate(mut bytes: Vec<u8>, edits: &[(u8, usize, u8)]) -> Vec<u8> {
-    for &(kind, pos, b) in edits {
-        let n = bytes.len();
-        let at = if n == 0 { 0 } else { pos % (n + 1) };
-        match kind % 4 {
-            0 if at < n => bytes[at] = b,
-            1 => bytes.insert(at, b),
-            2 if at < n => {
-                bytes.remove(at);
-            }
-            3 => bytes.truncate(at),
-            _ => {}
-        }
-    }
-    bytes
-}
 
 /// Values that have broken numeric readers: non-finite, overflowing, empty, wrong arity.
 const HOSTILE: [&str; 10] = [
@@ -131,7 +115,7 @@ proptest! {
 
     #[test]
     fn mutated_models_never_panic(
-        edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..12),
+        edits in edits(1..12),
     ) {
         let bytes = mutate(SMALL.as_bytes().to_vec(), &edits);
         if let Ok(text) = std::str::from_utf8(&bytes) {
@@ -151,17 +135,34 @@ proptest! {
     }
 }
 
-proptest! {
-    #![proptest_config(ProptestConfig {
-        cases: (ProptestConfig::default().cases / 10).min(256),
-        ..ProptestConfig::default()
-    })]
+/// At most 256 cases, a tenth of `PROPTEST_CASES` (25 in CI): each case reads the 860 kB model.
+/// A `proptest!` block would let `PROPTEST_CASES` replace the cap, so the property runs through
+/// arthro-test-support's `run_property`.
+fn lenhart_config() -> ProptestConfig {
+    capped_config(10, 256)
+}
 
-    #[test]
-    fn hostile_values_in_lenhart2015_never_panic(k in any::<usize>(), v in 0..HOSTILE.len()) {
-        let Some(text) = lenhart() else { return Ok(()) };
-        read_and_pose(&swap_text(&text, k, HOSTILE[v]));
-    }
+#[test]
+fn hostile_values_in_lenhart2015_never_panic() {
+    let Some(text) = lenhart() else { return };
+    run_property(
+        lenhart_config(),
+        file!(),
+        "hostile_values_in_lenhart2015_never_panic",
+        (any::<usize>(), 0..HOSTILE.len()),
+        |(k, v)| {
+            read_and_pose(&swap_text(&text, k, HOSTILE[v]));
+            Ok(())
+        },
+    );
+}
+
+#[test]
+fn the_lenhart2015_property_is_capped_at_256_cases() {
+    // Whatever PROPTEST_CASES says (arthro-test-support's tests/cap.rs runs the same cap in a
+    // child with PROPTEST_CASES=100000).
+    let cases = lenhart_config().cases;
+    assert!((1..=256).contains(&cases), "{cases}");
 }
 
 #[test]

@@ -7,26 +7,10 @@
 //! (docs/conventions.md, "Input rules").
 
 use arthro_scenarios::ScenarioSpec;
+use arthro_test_support::{edits, mutate};
 use proptest::prelude::*;
 
 const SEED: &str = "fe = { control = \"displacement\" }\naa = { control = \"load\" }\nie = { control = \"tracked\", stiffness = 10.0, bound = 1.0 }\nml = { control = \"free\" }\nap = { control = \"tracked\", stiffness = 280.0, bound = 1.0, exponent = 7 }\nsi = { control = \"fixed\" }\n";
-
-fn mutate(mut bytes: Vec<u8>, edits: &[(u8, usize, u8)]) -> Vec<u8> {
-    for &(kind, pos, b) in edits {
-        let n = bytes.len();
-        let at = if n == 0 { 0 } else { pos % (n + 1) };
-        match kind % 4 {
-            0 if at < n => bytes[at] = b,
-            1 => bytes.insert(at, b),
-            2 if at < n => {
-                bytes.remove(at);
-            }
-            3 => bytes.truncate(at),
-            _ => {}
-        }
-    }
-    bytes
-}
 
 fn parse(text: &str) {
     if let Ok(spec) = toml::from_str::<ScenarioSpec>(text) {
@@ -55,7 +39,7 @@ proptest! {
     }
 
     #[test]
-    fn mutated_file(edits in proptest::collection::vec((any::<u8>(), any::<usize>(), any::<u8>()), 1..8)) {
+    fn mutated_file(edits in edits(1..8)) {
         let bytes = mutate(SEED.as_bytes().to_vec(), &edits);
         parse(&String::from_utf8_lossy(&bytes));
     }
