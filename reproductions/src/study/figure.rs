@@ -1,5 +1,5 @@
 //! The figures' preamble, once for every study: an SVG drawn into memory on a white canvas
-//! (with a title or without) and written whole with [`write_file`](super::write_file), the
+//! (with a title or without) and written whole with [`write_file`], the
 //! panels' caption, margin and label areas ([`PanelLayout`], [`panel`]), the legend box
 //! ([`legend_box`]) and legend keys ([`line_key`], [`box_key`]), and the colours the studies
 //! share. plotters' SVG backend writes text as SVG `<text>` elements, so no font file is

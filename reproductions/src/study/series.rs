@@ -36,3 +36,55 @@ pub fn ligament_tension(sim: &SimulatedTrial, name: &str) -> Result<Vec<f64>, Er
     let channel = arthro::scenarios::driver::channels::ligament(name);
     checked(sim, &channel, sim.ligament_tension(name))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro::data::{CanonicalChannel, Trial};
+    use arthro::geometry::Dof;
+    use arthro::scenarios::{FrameReport, FrameStatus};
+
+    fn sim(frames: usize) -> SimulatedTrial {
+        let time: Vec<f64> = (0..frames).map(|k| k as f64 / 100.0).collect();
+        let output = Trial::new(time)
+            .unwrap()
+            .with_canonical(CanonicalChannel::Ap, vec![1.5; frames])
+            .unwrap();
+        SimulatedTrial {
+            name: "K5R_squat LC".into(),
+            output,
+            frames: (0..frames)
+                .map(|frame| FrameReport {
+                    frame,
+                    time_s: frame as f64 / 100.0,
+                    status: FrameStatus::Converged,
+                    iterations: 3,
+                    worst_dof: Dof::Ap,
+                    worst_residual: 0.0,
+                    residual_ratio: 0.0,
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn a_series_is_read_whole_or_named_as_missing() {
+        let s = sim(4);
+        assert_eq!(
+            series(&s, Series::Canonical(CanonicalChannel::Ap)).unwrap(),
+            vec![1.5; 4]
+        );
+        // The driver writes every contact series; this hand-made output has none: an error
+        // naming the simulation, the series and the counts, never an empty series.
+        let e = series(&s, Series::CopAp).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "K5R_squat LC: the output's `{}` has 0 values for 4 frames",
+                Series::CopAp.name()
+            )
+        );
+        let e = ligament_tension(&s, "sMCL1").unwrap_err();
+        assert!(e.to_string().contains("sMCL1"), "{e}");
+    }
+}
