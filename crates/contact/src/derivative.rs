@@ -40,6 +40,9 @@ use crate::law::PressureLaw;
 
 /// The derivative of the contact wrench and energy with respect to the joint coordinates.
 ///
+/// With friction ([`crate::friction`]) the wrench derivative includes the friction forces';
+/// the energy gradient stays that of the elastic energy.
+///
 /// Columns follow [`Dof::ALL`] (`FE, AA, IE, ML, AP, SI`), per radian for rotations and per
 /// millimetre for translations.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -62,8 +65,9 @@ impl<L: PressureLaw> ContactModel<L> {
         q: &JointCoordinates,
         cache: &mut ContactCache,
     ) -> Result<(ContactResult, WrenchDerivative), ContactError> {
-        let states = self.element_pass(&q.to_pose(), cache)?;
-        let result = self.reduce(&states);
+        let pose = q.to_pose();
+        let states = self.element_pass(&pose, cache)?;
+        let mut result = self.reduce(&states);
         let jac = q.jacobian();
         let layer = self.layer();
         let mut wrench = Matrix6::zeros();
@@ -89,6 +93,12 @@ impl<L: PressureLaw> ContactModel<L> {
                 }
                 energy_gradient[i] += a * s.law.pressure * dd;
             }
+        }
+        if let (true, Some(reference)) = (self.friction().is_active(), cache.friction_reference) {
+            // Regularised Coulomb friction (crate::friction): its wrench and wrench derivative.
+            let f = self.friction_pass(&pose, &reference, &states, Some(&jac));
+            f.add_to(&mut result);
+            wrench += f.derivative;
         }
         Ok((
             result,

@@ -24,11 +24,12 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Implant, Pose, Wrench};
-use nalgebra::{Matrix3, Point3, Vector3};
+use arthro_geometry::{Dof, Implant, JointJacobian, Pose, Wrench};
+use nalgebra::{Matrix3, Matrix6, Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::ContactError;
+use crate::friction::Friction;
 use crate::law::{LawPoint, PressureLaw};
 use crate::layer::InsertLayer;
 use crate::surface::{FemoralSurface, NO_TRIANGLE};
@@ -77,9 +78,16 @@ impl Default for ContactOptions {
 /// femoral surface crosses each element's search segment once (true of articular surfaces within
 /// a few-mm window); where it crosses more than once a warm cache may follow the crossing it saw
 /// last.
+///
+/// The cache also holds the friction state ([`ContactCache::set_friction_reference`]): the
+/// pose of the previous converged frame, from which the slip of each element is measured
+/// ([`crate::friction`]). It is a state of the trial, not a speed-up, and
+/// [`ContactCache::clear`] keeps it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactCache {
     pub(crate) entries: Vec<CacheEntry>,
+    /// The friction reference pose (femoral frame to tibial frame), if any.
+    pub(crate) friction_reference: Option<Pose>,
 }
 
 /// One element's memory.
@@ -110,7 +118,20 @@ impl ContactCache {
     pub fn new(elements: usize) -> Self {
         Self {
             entries: vec![CacheEntry::EMPTY; elements],
+            friction_reference: None,
         }
+    }
+
+    /// Sets the pose from which friction slips are measured (the previous converged frame's
+    /// pose, femoral frame to tibial frame), or `None` for no slip history (no friction force).
+    /// Without friction in the model ([`crate::Friction::NONE`]) it has no effect.
+    pub fn set_friction_reference(&mut self, pose: Option<Pose>) {
+        self.friction_reference = pose;
+    }
+
+    /// The pose from which friction slips are measured, if set.
+    pub fn friction_reference(&self) -> Option<&Pose> {
+        self.friction_reference.as_ref()
     }
 
     /// Number of elements the cache was built for.
@@ -123,7 +144,8 @@ impl ContactCache {
         self.entries.is_empty()
     }
 
-    /// Forgets everything remembered.
+    /// Forgets the search memory (the friction reference is kept: it is the trial's state, not
+    /// a speed-up).
     pub fn clear(&mut self) {
         self.entries.iter_mut().for_each(|e| *e = CacheEntry::EMPTY);
     }
@@ -181,6 +203,15 @@ pub struct ContactResult {
     pub depth: Vec<f64>,
     /// Elements whose law failed (left out of the sums); empty for a valid evaluation.
     pub failures: Vec<ElementFailure>,
+    /// The friction part of [`ContactResult::wrench`] (N, N*mm at the tibial origin); zero
+    /// without friction or without a friction reference ([`crate::friction`]).
+    pub friction: Wrench,
+    /// The friction potential at frozen pressure, `sum mu p A phi(|s|)` (N*mm; 0 without
+    /// friction), for a solver's merit function ([`crate::friction`]).
+    pub friction_potential: f64,
+    /// The work the femur does against friction over the slip since the reference,
+    /// `sum f . s` (N*mm, never negative; 0 without friction).
+    pub friction_dissipation: f64,
 }
 
 impl ContactResult {
@@ -266,6 +297,7 @@ pub struct ContactModel<L> {
     surface: FemoralSurface,
     law: L,
     options: ContactOptions,
+    friction: Friction,
 }
 
 /// Pose data the element pass needs, precomputed once per evaluation.
@@ -286,6 +318,7 @@ impl<L: PressureLaw> ContactModel<L> {
             surface,
             law,
             options: ContactOptions::default(),
+            friction: Friction::NONE,
         }
     }
 
@@ -321,6 +354,17 @@ impl<L: PressureLaw> ContactModel<L> {
         }
         self.options = options;
         Ok(self)
+    }
+
+    /// Replaces the friction ([`crate::friction`]; frictionless by default).
+    pub fn with_friction(mut self, friction: Friction) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// The friction ([`Friction::NONE`] unless set).
+    pub fn friction(&self) -> &Friction {
+        &self.friction
     }
 
     /// The insert layer.
@@ -361,7 +405,68 @@ impl<L: PressureLaw> ContactModel<L> {
         cache: &mut ContactCache,
     ) -> Result<ContactResult, ContactError> {
         let states = self.element_pass(pose, cache)?;
-        Ok(self.reduce(&states))
+        let mut result = self.reduce(&states);
+        if let (true, Some(reference)) = (self.friction.is_active(), cache.friction_reference) {
+            let f = self.friction_pass(pose, &reference, &states, None);
+            f.add_to(&mut result);
+        }
+        Ok(result)
+    }
+
+    /// The friction forces of the elements in contact (module [`crate::friction`]), in index
+    /// order; with `jac`, also their wrench derivative with respect to the joint coordinates.
+    pub(crate) fn friction_pass(
+        &self,
+        pose: &Pose,
+        reference: &Pose,
+        states: &[ElementState],
+        jac: Option<&JointJacobian>,
+    ) -> FrictionSums {
+        let fr = &self.friction;
+        let mu = fr.mu();
+        let rot = *pose.rotation.to_rotation_matrix().matrix();
+        let origin = pose.translation.vector;
+        let rot0_t = reference.rotation.to_rotation_matrix().matrix().transpose();
+        let origin0 = reference.translation.vector;
+        let mut sums = FrictionSums::default();
+        for (i, s) in states.iter().enumerate() {
+            if s.status != ElementStatus::InContact {
+                continue;
+            }
+            let c = self.layer.centroids[i];
+            let n = self.layer.normals[i];
+            let a = self.layer.areas[i];
+            let p = s.law.pressure;
+            let x = rot * (rot0_t * (c - origin0)) + origin;
+            let dx = x - c;
+            let slip = dx - n * n.dot(&dx);
+            let gain = fr.gain(&slip);
+            let f = slip * (mu * p * a * gain);
+            sums.force += f;
+            sums.moment += c.cross(&f);
+            sums.potential += mu * p * a * fr.potential(&slip);
+            sums.dissipation += f.dot(&slip);
+            if let Some(jac) = jac {
+                let m = s.hit_normal;
+                let mn = m.dot(&n);
+                let y = c - n * s.depth;
+                for dof in Dof::ALL {
+                    let k = dof.index();
+                    let dd = -m.dot(&jac.point_velocity(dof, &y)) / mn;
+                    let u = jac.point_velocity(dof, &x);
+                    let ds = u - n * n.dot(&u);
+                    let df = (slip * (s.law.stiffness * dd * gain)
+                        + fr.direction_derivative(&slip, &ds) * p)
+                        * (mu * a);
+                    let dm = c.cross(&df);
+                    for r in 0..3 {
+                        sums.derivative[(r, k)] += df[r];
+                        sums.derivative[(r + 3, k)] += dm[r];
+                    }
+                }
+            }
+        }
+        sums
     }
 
     /// Runs the per-element pass (in parallel if asked), one state per element.
@@ -551,7 +656,34 @@ impl<L: PressureLaw> ContactModel<L> {
             pressure,
             depth,
             failures,
+            friction: Wrench::default(),
+            friction_potential: 0.0,
+            friction_dissipation: 0.0,
         }
+    }
+}
+
+/// The sums of [`ContactModel::friction_pass`].
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FrictionSums {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    pub potential: f64,
+    pub dissipation: f64,
+    /// Rows `F, M`, columns `Dof::ALL` (zero unless asked for).
+    pub derivative: Matrix6<f64>,
+}
+
+impl FrictionSums {
+    /// Adds the friction wrench to `result`'s wrench and records its parts.
+    pub fn add_to(&self, result: &mut ContactResult) {
+        result.wrench = Wrench::new(
+            result.wrench.force + self.force,
+            result.wrench.moment + self.moment,
+        );
+        result.friction = Wrench::new(self.force, self.moment);
+        result.friction_potential = self.potential;
+        result.friction_dissipation = self.dissipation;
     }
 }
 

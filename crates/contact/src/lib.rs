@@ -14,6 +14,9 @@
 //! - [`cartilage`]: cartilage on cartilage, both layers deformable, as OpenSim-JAM's
 //!   `Smith2018ArticularContactForce` ([`cartilage::CartilageContact`]), with the exact wrench
 //!   derivative with respect to the relative pose.
+//! - [`friction`]: regularised Coulomb friction per element ([`Friction`],
+//!   [`ContactModel::with_friction`]), measured from the previous converged frame's pose
+//!   ([`ContactCache::set_friction_reference`]); frictionless by default.
 //! - [`derivative`]: the 6x6 wrench derivative and the energy gradient with respect to the joint
 //!   coordinates ([`ContactModel::evaluate_with_derivative`]).
 //!
@@ -52,6 +55,7 @@ pub mod cartilage;
 pub mod derivative;
 pub mod error;
 pub mod evaluate;
+pub mod friction;
 pub mod law;
 pub mod layer;
 pub mod surface;
@@ -65,6 +69,7 @@ pub use evaluate::{
     CompartmentResult, ContactCache, ContactModel, ContactOptions, ContactResult, ElementFailure,
     MAX_WINDOW_MM,
 };
+pub use friction::{DEFAULT_ELASTIC_SLIP_MM, Friction, MAX_FRICTION_COEFFICIENT};
 pub use law::{
     FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw, foundation_modulus,
 };
