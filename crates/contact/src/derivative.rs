@@ -94,9 +94,9 @@ impl<L: PressureLaw> ContactModel<L> {
                 energy_gradient[i] += a * s.law.pressure * dd;
             }
         }
-        if let (true, Some(reference)) = (self.friction().is_active(), cache.friction_reference) {
+        if let (true, Some(anchors)) = (self.friction().is_active(), &cache.friction_anchors) {
             // Regularised Coulomb friction (crate::friction): its wrench and wrench derivative.
-            let f = self.friction_pass(&pose, &reference, &states, Some(&jac));
+            let f = self.friction_pass(&pose, anchors, &states, Some(&jac));
             f.add_to(&mut result);
             wrench += f.derivative;
         }

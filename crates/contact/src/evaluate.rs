@@ -79,15 +79,15 @@ impl Default for ContactOptions {
 /// a few-mm window); where it crosses more than once a warm cache may follow the crossing it saw
 /// last.
 ///
-/// The cache also holds the friction state ([`ContactCache::set_friction_reference`]): the
-/// pose of the previous converged frame, from which the slip of each element is measured
-/// ([`crate::friction`]). It is a state of the trial, not a speed-up, and
-/// [`ContactCache::clear`] keeps it.
+/// The cache also holds the friction state ([`ContactModel::commit_friction`]): per element the
+/// femoral material point from which its slip is measured ([`crate::friction`]). It is a state
+/// of the trial, not a speed-up, and [`ContactCache::clear`] keeps it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactCache {
     pub(crate) entries: Vec<CacheEntry>,
-    /// The friction reference pose (femoral frame to tibial frame), if any.
-    pub(crate) friction_reference: Option<Pose>,
+    /// The friction state: per element, the femoral material point (femoral frame, mm) from
+    /// which its slip is measured ([`crate::friction`]); `None` before any reference.
+    pub(crate) friction_anchors: Option<Vec<Vector3<f64>>>,
 }
 
 /// One element's memory.
@@ -118,20 +118,8 @@ impl ContactCache {
     pub fn new(elements: usize) -> Self {
         Self {
             entries: vec![CacheEntry::EMPTY; elements],
-            friction_reference: None,
+            friction_anchors: None,
         }
-    }
-
-    /// Sets the pose from which friction slips are measured (the previous converged frame's
-    /// pose, femoral frame to tibial frame), or `None` for no slip history (no friction force).
-    /// Without friction in the model ([`crate::Friction::NONE`]) it has no effect.
-    pub fn set_friction_reference(&mut self, pose: Option<Pose>) {
-        self.friction_reference = pose;
-    }
-
-    /// The pose from which friction slips are measured, if set.
-    pub fn friction_reference(&self) -> Option<&Pose> {
-        self.friction_reference.as_ref()
     }
 
     /// Number of elements the cache was built for.
@@ -144,8 +132,19 @@ impl ContactCache {
         self.entries.is_empty()
     }
 
-    /// Forgets the search memory (the friction reference is kept: it is the trial's state, not
-    /// a speed-up).
+    /// Whether the cache holds a friction state (set by [`ContactModel::reset_friction`] or
+    /// [`ContactModel::commit_friction`]); without one there is no friction force.
+    pub fn has_friction_state(&self) -> bool {
+        self.friction_anchors.is_some()
+    }
+
+    /// Forgets the friction state: the next evaluation has no slip history (no friction force).
+    pub fn clear_friction(&mut self) {
+        self.friction_anchors = None;
+    }
+
+    /// Forgets the search memory (the friction state is kept: it is the trial's state, not a
+    /// speed-up; [`ContactCache::clear_friction`] forgets it).
     pub fn clear(&mut self) {
         self.entries.iter_mut().for_each(|e| *e = CacheEntry::EMPTY);
     }
@@ -406,11 +405,88 @@ impl<L: PressureLaw> ContactModel<L> {
     ) -> Result<ContactResult, ContactError> {
         let states = self.element_pass(pose, cache)?;
         let mut result = self.reduce(&states);
-        if let (true, Some(reference)) = (self.friction.is_active(), cache.friction_reference) {
-            let f = self.friction_pass(pose, &reference, &states, None);
+        if let (true, Some(anchors)) = (self.friction.is_active(), &cache.friction_anchors) {
+            let f = self.friction_pass(pose, anchors, &states, None);
             f.add_to(&mut result);
         }
         Ok(result)
+    }
+
+    /// Starts the friction state at `pose` (femoral frame to tibial frame): every element's slip
+    /// is measured from the femoral point that lies at its centroid at `pose`, with no stored
+    /// slip ([`crate::friction`]). Without friction in the model it does nothing.
+    ///
+    /// # Errors
+    /// [`ContactError::CacheMismatch`] when `cache` was built for another layer.
+    pub fn reset_friction(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+    ) -> Result<(), ContactError> {
+        if cache.len() != self.layer.len() {
+            return Err(ContactError::CacheMismatch {
+                cache: cache.len(),
+                layer: self.layer.len(),
+            });
+        }
+        if !self.friction.is_active() {
+            return Ok(());
+        }
+        let rot_t = pose.rotation.to_rotation_matrix().matrix().transpose();
+        let origin = pose.translation.vector;
+        let anchors = self
+            .layer
+            .centroids
+            .iter()
+            .map(|c| rot_t * (c - origin))
+            .collect();
+        cache.friction_anchors = Some(anchors);
+        Ok(())
+    }
+
+    /// Commits the friction state at `pose`, a converged frame's pose: the slips of the next
+    /// frames are measured from it ([`crate::friction`]). An element in contact that slid
+    /// beyond the elastic slip keeps a slip of exactly `s_e` along its sliding (its anchor is
+    /// dragged behind it); one that sticks keeps its anchor (and its stored elastic slip); one
+    /// out of contact starts afresh at `pose`. Without a state yet, as
+    /// [`ContactModel::reset_friction`]. Without friction in the model it does nothing.
+    ///
+    /// # Errors
+    /// Those of [`ContactModel::evaluate`] at `pose`.
+    pub fn commit_friction(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+    ) -> Result<(), ContactError> {
+        if !self.friction.is_active() {
+            return Ok(());
+        }
+        let states = self.element_pass(pose, cache)?;
+        let Some(mut anchors) = cache.friction_anchors.take() else {
+            return self.reset_friction(pose, cache);
+        };
+        let rot = *pose.rotation.to_rotation_matrix().matrix();
+        let rot_t = rot.transpose();
+        let origin = pose.translation.vector;
+        let slip_e = self.friction.elastic_slip_mm();
+        for (i, (s, anchor)) in states.iter().zip(anchors.iter_mut()).enumerate() {
+            let c = self.layer.centroids[i];
+            if s.status != ElementStatus::InContact {
+                *anchor = rot_t * (c - origin);
+                continue;
+            }
+            let n = self.layer.normals[i];
+            let x = rot * *anchor + origin;
+            let dx = x - c;
+            let slip = dx - n * n.dot(&dx);
+            let r = slip.norm();
+            if r > slip_e {
+                // Drag the anchor back along the slip until it is s_e behind.
+                *anchor = rot_t * (x - slip * ((r - slip_e) / r) - origin);
+            }
+        }
+        cache.friction_anchors = Some(anchors);
+        Ok(())
     }
 
     /// The friction forces of the elements in contact (module [`crate::friction`]), in index
@@ -418,7 +494,7 @@ impl<L: PressureLaw> ContactModel<L> {
     pub(crate) fn friction_pass(
         &self,
         pose: &Pose,
-        reference: &Pose,
+        anchors: &[Vector3<f64>],
         states: &[ElementState],
         jac: Option<&JointJacobian>,
     ) -> FrictionSums {
@@ -426,8 +502,6 @@ impl<L: PressureLaw> ContactModel<L> {
         let mu = fr.mu();
         let rot = *pose.rotation.to_rotation_matrix().matrix();
         let origin = pose.translation.vector;
-        let rot0_t = reference.rotation.to_rotation_matrix().matrix().transpose();
-        let origin0 = reference.translation.vector;
         let mut sums = FrictionSums::default();
         for (i, s) in states.iter().enumerate() {
             if s.status != ElementStatus::InContact {
@@ -437,7 +511,7 @@ impl<L: PressureLaw> ContactModel<L> {
             let n = self.layer.normals[i];
             let a = self.layer.areas[i];
             let p = s.law.pressure;
-            let x = rot * (rot0_t * (c - origin0)) + origin;
+            let x = rot * anchors[i] + origin;
             let dx = x - c;
             let slip = dx - n * n.dot(&dx);
             let gain = fr.gain(&slip);

@@ -2,12 +2,13 @@
 //!
 //! # Definition
 //!
-//! Each element in contact (centroid `c`, unit normal `n`, area `A`, pressure `p`) remembers
-//! the femoral material point that lay at its centroid at a *reference pose* `(R0, p0)`, the
-//! pose of the previous converged frame ([`ContactCache::set_friction_reference`]): in the
-//! femoral frame `a = R0^T (c - p0)`. At the current pose `(R, p)` that point lies at
-//! `x = R a + p`, and the *slip* of the femoral surface over the element since the reference is
-//! its tangential part
+//! Each element (centroid `c`, unit normal `n`, area `A`, pressure `p`) remembers an *anchor*:
+//! a femoral material point `a` (femoral frame) from which its slip is measured, set at the
+//! previous converged frame ([`ContactModel::commit_friction`]; the first time, the point at
+//! its centroid, `a = R0^T (c - p0)` for that frame's pose `(R0, p0)`:
+//! [`ContactModel::reset_friction`]). At the current pose `(R, p)` the anchor lies at
+//! `x = R a + p`, and the *slip* of the femoral surface over the element is its tangential
+//! part
 //!
 //! ```text
 //! s = (I - n n^T) (x - c)            (mm, tibial frame)
@@ -21,13 +22,18 @@
 //!
 //! so the traction on the femur opposes its sliding. Below the elastic slip `s_e` the element
 //! sticks elastically (tangential stiffness `mu p / s_e`, MPa/mm); beyond it slides at the
-//! Coulomb bound `|f| = mu p A`. The work the femur does against friction over the increment,
+//! Coulomb bound `|f| = mu p A`. The work of the friction force along the slip,
 //! `f . s = mu p A |s|^2 / max(|s|, s_e)`, is never negative ([`ContactResult::friction_dissipation`]).
 //!
-//! The state carried from frame to frame is only the reference pose: an element's traction
-//! depends on the sliding since the previous converged frame, not on older history (a stuck
-//! element's stored tangential displacement is released when the frame converges). Without a
-//! reference (the first frame of a trial) there is no slip and no friction. The normal pressure,
+//! The state carried from frame to frame is the anchors (in the [`ContactCache`]), updated at
+//! each converged frame by the return mapping of elasto-plastic friction: an element that slid
+//! beyond `s_e` has its anchor dragged along so that its slip is exactly `s_e` (it keeps pulling
+//! at the Coulomb bound if the sliding continues, and unloads elastically if it reverses); one
+//! that sticks keeps its anchor, and with it its stored elastic slip (so a constant shear below
+//! the bound holds the femur without creep); one out of contact is re-anchored at its centroid.
+//! The traction thus opposes the sliding since the previous converged frame, with the stored
+//! elastic slip of the frames before. Without a state (the first frame of a trial) there is no
+//! slip and no friction. The normal pressure,
 //! the centres of pressure, areas and the elastic energy are those of the frictionless pass;
 //! the friction forces enter the wrench ([`ContactResult::wrench`], and its friction part
 //! [`ContactResult::friction`]) and its derivative.
@@ -54,7 +60,9 @@
 //! ([`ContactResult::friction_potential`]); a solver may add it to the elastic energy for its
 //! line search (arthro-scenarios does).
 //!
-//! [`ContactCache::set_friction_reference`]: crate::ContactCache::set_friction_reference
+//! [`ContactModel::commit_friction`]: crate::ContactModel::commit_friction
+//! [`ContactModel::reset_friction`]: crate::ContactModel::reset_friction
+//! [`ContactCache`]: crate::ContactCache
 //! [`ContactResult::friction_dissipation`]: crate::ContactResult::friction_dissipation
 //! [`ContactResult::friction_potential`]: crate::ContactResult::friction_potential
 //! [`ContactResult::wrench`]: crate::ContactResult::wrench

@@ -15,8 +15,9 @@
 //!   `Smith2018ArticularContactForce` ([`cartilage::CartilageContact`]), with the exact wrench
 //!   derivative with respect to the relative pose.
 //! - [`friction`]: regularised Coulomb friction per element ([`Friction`],
-//!   [`ContactModel::with_friction`]), measured from the previous converged frame's pose
-//!   ([`ContactCache::set_friction_reference`]); frictionless by default.
+//!   [`ContactModel::with_friction`]), its state (per element the anchor its slip is measured
+//!   from) in the [`ContactCache`], committed at each converged frame
+//!   ([`ContactModel::commit_friction`]); frictionless by default.
 //! - [`derivative`]: the 6x6 wrench derivative and the energy gradient with respect to the joint
 //!   coordinates ([`ContactModel::evaluate_with_derivative`]).
 //!

@@ -32,7 +32,9 @@ fn at<L: PressureLaw>(
     q: &JointCoordinates,
 ) -> arthro_contact::ContactResult {
     let mut cache = model.new_cache();
-    cache.set_friction_reference(reference.map(JointCoordinates::to_pose));
+    if let Some(r) = reference {
+        model.reset_friction(&r.to_pose(), &mut cache).unwrap();
+    }
     model.evaluate(&q.to_pose(), &mut cache).unwrap()
 }
 
@@ -93,6 +95,49 @@ fn a_flat_punch_pushed_sideways_sticks_then_slides_at_mu_n() {
 }
 
 #[test]
+fn the_committed_state_holds_a_stuck_femur_and_unloads_a_sliding_one_elastically() {
+    // The flat punch of the test above (N = K d / h * 64 mm^2, every element slips alike).
+    let (d, h, mu, slip_e) = (0.1, 8.0, 0.04, 0.005);
+    let n = k() * d / h * 64.0;
+    let model = linear_model(&flat_insert(7.0, 0.5), &punch(4.0, 0.5), h)
+        .with_friction(Friction::new(mu, slip_e).unwrap());
+    let q0 = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.0, 0.0, -d);
+    let mut cache = model.new_cache();
+    // The first commit, without a state, starts it at q0.
+    model.commit_friction(&q0.to_pose(), &mut cache).unwrap();
+    assert!(cache.has_friction_state());
+    let force = |cache: &mut arthro_contact::ContactCache, ml: f64| {
+        let mut q = q0;
+        q.ml = ml;
+        model
+            .evaluate(&q.to_pose(), cache)
+            .unwrap()
+            .friction
+            .force
+            .x
+    };
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-9 * b.abs().max(1e-9 * n);
+    // Stick: pushed 2 micrometres and committed, the punch held there keeps 0.4 mu N (no
+    // creep: the stored elastic slip stays).
+    let mut q = q0;
+    q.ml = 0.002;
+    model.commit_friction(&q.to_pose(), &mut cache).unwrap();
+    assert!(close(force(&mut cache, 0.002), mu * n * 0.4));
+    // Slide: pushed to 0.1 mm and committed, the anchor trails by s_e: mu N held there, and
+    // moving back by 2 micrometres unloads elastically to (s_e - 0.002) / s_e of it.
+    let mut q = q0;
+    q.ml = 0.1;
+    model.commit_friction(&q.to_pose(), &mut cache).unwrap();
+    assert!(close(force(&mut cache, 0.1), mu * n));
+    assert!(close(force(&mut cache, 0.098), mu * n * 0.6));
+    // Back beyond the elastic slip, the force reverses to the Coulomb bound.
+    assert!(close(force(&mut cache, 0.09), -mu * n));
+    // clear_friction forgets the state: no slip history, no friction.
+    cache.clear_friction();
+    assert_eq!(force(&mut cache, 0.1), 0.0);
+}
+
+#[test]
 fn without_friction_or_without_a_reference_the_pass_is_the_frictionless_one() {
     let base = linear_model(&flat_insert(7.0, 0.5), &sphere_femur(30.0, 9.0, 0.25), 8.0);
     let q0 = JointCoordinates::from_degrees_mm(3.0, 1.5, -4.0, 0.7, -0.4, -0.35);
@@ -107,7 +152,7 @@ fn without_friction_or_without_a_reference_the_pass_is_the_frictionless_one() {
         .evaluate_with_derivative(&q, &mut base.new_cache())
         .unwrap();
     let mut cache = zero.new_cache();
-    cache.set_friction_reference(Some(q0.to_pose()));
+    zero.reset_friction(&q0.to_pose(), &mut cache).unwrap();
     let (r1, d1) = zero.evaluate_with_derivative(&q, &mut cache).unwrap();
     assert_eq!((r0, d0), (r1, d1));
     let with = base.clone().with_friction(Friction::coulomb(0.04).unwrap());
@@ -131,7 +176,7 @@ fn check_derivative<L: PressureLaw>(
     q: JointCoordinates,
 ) {
     let mut cache = model.new_cache();
-    cache.set_friction_reference(Some(q0.to_pose()));
+    model.reset_friction(&q0.to_pose(), &mut cache).unwrap();
     let (r, d) = model.evaluate_with_derivative(&q, &mut cache).unwrap();
     assert!(r.friction.force.norm() > 0.0);
     for dof in Dof::ALL {

@@ -15,6 +15,11 @@
 //! `sum A U(d)`. It is an exact potential of `Q` only where each element's femoral facet is
 //! parallel to the element (depth is measured along the element normal, the force acts along
 //! it), so the solver's energy line search is backed by its residual test.
+//!
+//! With friction in the contact model (`ContactModel::with_friction`) the wrench and its
+//! derivative include the friction forces, measured from the pose given to
+//! [`ContactJointModel::commit_friction`] (the trial driver's last converged frame), and the
+//! energy adds the friction potential at frozen pressure.
 
 use arthro_contact::{ContactCache, ContactError, ContactModel, ContactResult, PressureLaw};
 use arthro_geometry::JointCoordinates;
@@ -47,6 +52,19 @@ impl<'m, L: PressureLaw> ContactJointModel<'m, L> {
     /// The wrapped contact model.
     pub fn model(&self) -> &'m ContactModel<L> {
         self.model
+    }
+
+    /// Commits the friction state at `q`, a converged frame's coordinates: the next frames'
+    /// slips are measured from it (`ContactModel::commit_friction`, arthro-contact's `friction`
+    /// module). Without friction in the contact model it does nothing. The trial driver calls it
+    /// after each converged frame.
+    ///
+    /// # Errors
+    /// [`ScenarioError::Contact`] if the contact cannot be evaluated at `q`.
+    pub fn commit_friction(&mut self, q: &JointCoordinates) -> Result<(), ScenarioError> {
+        self.model
+            .commit_friction(&q.to_pose(), &mut self.cache)
+            .map_err(|e| contact_error(q, "committing the friction state: ".into(), e))
     }
 
     /// The full contact result at `q` (forces, CoPs, areas, pressures) for reporting a frame.
@@ -106,7 +124,13 @@ impl<L: PressureLaw> JointForceModel for ContactJointModel<'_, L> {
         } else {
             ContactState::NoContact
         };
-        let energy = Some(result.energy);
+        // With friction, the merit adds its potential at frozen pressure (arthro-contact's
+        // `friction` module); without, the elastic energy alone.
+        let energy = Some(if self.model.friction().is_active() {
+            result.energy + result.friction_potential
+        } else {
+            result.energy
+        });
         self.last = Some((*q, result));
         Ok(ModelResponse {
             generalized_force,

@@ -465,3 +465,86 @@ fn a_frame_report_reads_as_documented() {
         "frame 12 (t = 0.12 s): not converged after 200 iterations, largest residual 1.234e0 in SI"
     );
 }
+
+#[test]
+fn without_friction_a_trial_is_the_frictionless_one_bit_for_bit() {
+    let trial = loads_trial();
+    let plain = simulate_trial(&model(), &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    let zero = model().with_friction(arthro_contact::Friction::coulomb(0.0).unwrap());
+    let sim = simulate_trial(&zero, &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    assert_eq!(sim, plain);
+}
+
+#[test]
+fn the_driver_carries_the_friction_state_a_stuck_punch_does_not_creep() {
+    // A flat 8 x 8 mm punch on a flat 8 mm layer (linear law) under 1000 N, ML free, AP under
+    // a shear T. Regularised Coulomb friction (mu 0.04, elastic slip s_e = 5 um) in stick:
+    // F_t = mu N |s| / s_e, so the punch moves to AP = T s_e / (mu N) from where it was at the
+    // first frame (which has no friction state) and stays there while T is held (the stored
+    // elastic slip is carried from frame to frame), then unloads elastically through zero.
+    use arthro_contact::{Friction, LinearLaw};
+    use arthro_geometry::PlanePatch;
+    use arthro_geometry::primitives::plane_patch;
+    use nalgebra::{Point3, Vector3};
+    let patch = |normal: Vector3<f64>, half: f64| {
+        plane_patch(
+            &PlanePatch {
+                centre: Point3::origin(),
+                normal,
+                half_extents: [half, half],
+            },
+            0.5,
+        )
+        .unwrap()
+    };
+    let (mu, slip_e, n) = (0.04, 0.005, 1000.0);
+    let frictionless = JointModel::from_meshes(
+        &patch(-Vector3::z(), 4.0),
+        &patch(Vector3::z(), 7.0),
+        8.0,
+        LinearLaw::new(463.0, 0.46).unwrap(),
+    )
+    .unwrap();
+    let model = frictionless
+        .clone()
+        .with_friction(Friction::new(mu, slip_e).unwrap());
+    let shear = [0.0, 0.5, 0.5, 0.5, -0.5, 0.0].map(|s| s * mu * n);
+    let time: Vec<f64> = (0..shear.len()).map(|k| k as f64 * 0.01).collect();
+    let mut trial = Trial::new(time).unwrap();
+    for c in C::ALL {
+        let v = match c {
+            C::ForceSi => vec![-n; shear.len()],
+            C::ForceAp => shear.to_vec(),
+            _ => vec![0.0; shear.len()],
+        };
+        trial = trial.with_canonical(c, v).unwrap();
+    }
+    use crate::control::Control::{Displacement, Free, Load};
+    let scenario = |_: usize, t: &FrameTargets| -> Result<Scenario, ScenarioError> {
+        let w = t.loads;
+        Ok(Scenario::new([
+            Displacement(0.0),
+            Displacement(0.0),
+            Displacement(0.0),
+            Free,
+            Load(w),
+            Load(w),
+        ]))
+    };
+    let sim = simulate_trial(&model, &trial, &scenario, &DriverOptions::default()).unwrap();
+    assert!(sim.all_converged(), "{:?}", sim.failures());
+    let ap = sim.output.values(C::Ap.name()).unwrap();
+    let ap0 = ap[0];
+    for (k, t) in shear.iter().enumerate() {
+        let expected = t * slip_e / (mu * n);
+        // Tolerance: the solver's 1e-3 N over the stick stiffness mu N / s_e = 8000 N/mm.
+        assert!(
+            (ap[k] - ap0 - expected).abs() < 1e-6,
+            "frame {k}: AP {} vs {expected}",
+            ap[k] - ap0
+        );
+    }
+    // Without friction nothing resists the shear.
+    let sim = simulate_trial(&frictionless, &trial, &scenario, &DriverOptions::default()).unwrap();
+    assert!(!sim.frames[1].status.is_converged());
+}

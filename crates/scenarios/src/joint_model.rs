@@ -7,7 +7,7 @@
 //! parallel give the same results as run one by one.
 
 use arthro_contact::{
-    ContactModel, ContactOptions, FemoralSurface, InsertLayer, PressureLaw, Thickness,
+    ContactModel, ContactOptions, FemoralSurface, Friction, InsertLayer, PressureLaw, Thickness,
 };
 use arthro_geometry::{Implant, TriMesh};
 use nalgebra::Vector3;
@@ -126,6 +126,13 @@ impl<L: PressureLaw> JointModel<L> {
             .with_options(options)
             .map_err(|e| contact_error("contact options", e))?;
         Ok(self)
+    }
+
+    /// Replaces the contact's friction (arthro-contact's `Friction`; frictionless by default).
+    /// The trial driver carries the friction state from converged frame to converged frame.
+    pub fn with_friction(mut self, friction: Friction) -> Self {
+        self.contact = self.contact.with_friction(friction);
+        self
     }
 
     /// Adds a named ligament.

@@ -38,6 +38,12 @@
 //! The frame's `iterations` count every attempt. A frame that fails does not become the start
 //! of the next one: the next frame starts again from the last converged solution.
 //!
+//! With friction in the contact model ([`JointModel::with_friction`]), each converged frame's
+//! pose becomes the reference from which the next frames' slips are measured
+//! ([`ContactJointModel::commit_friction`](crate::ContactJointModel::commit_friction)): the
+//! first frame, and every frame after a failed one until one converges, slides from the last
+//! converged pose (the first frame has none, so no friction).
+//!
 //! # Output
 //!
 //! One row per input frame, on the input's time base, with the input's metadata:
@@ -205,6 +211,10 @@ pub(super) fn run<L: PressureLaw, S: ScenarioBuilder + ?Sized>(
             solve_frame_with_restarts(&mut forces, &scenario, (tries[0], &tries[1..]), opts)
                 .and_then(|sol| {
                     let contact = forces.contact.contact_at(&sol.coordinates)?;
+                    if sol.is_converged() {
+                        // The next frames' friction slips are measured from here.
+                        forces.contact.commit_friction(&sol.coordinates)?;
+                    }
                     Ok((sol, contact))
                 });
         match solved {
