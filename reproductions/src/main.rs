@@ -58,6 +58,10 @@ struct LcDcLdcsArgs {
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
+    /// Coulomb friction coefficient of the analysis model's contact (regularised; the paper's
+    /// FE model used 0.04). Default 0: frictionless.
+    #[arg(long, default_value_t = 0.0, value_name = "MU")]
+    friction: f64,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -159,6 +163,7 @@ fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
         quick: args.quick,
         filter: args.filter,
         progress: !args.no_progress,
+        friction: args.friction,
     };
     let outcome = match job.run() {
         Ok(o) => o,

@@ -204,3 +204,44 @@ fn quick_run_writes_every_output_and_the_claims_hold_in_direction() {
         assert!(r[0] < r[1], "{kin} vs truth: {r:?}");
     }
 }
+
+#[test]
+fn quick_run_with_friction_converges_and_says_which_mu_it_used() {
+    // `--friction 0.04` (the paper's FE value): every simulation still converges (the run would
+    // list failures and exit non-zero otherwise), the report names the coefficient, and LC
+    // still reproduces the AP force it applies best (friction is part of the contact, which
+    // balances the applied loads in LC as without it).
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    let out = tmp.path().join("out");
+    write_dataset(&data);
+    let status = Command::new(env!("CARGO_BIN_EXE_reproductions"))
+        .args([
+            "lc-dc-ldcs",
+            "--quick",
+            "--no-progress",
+            "--friction",
+            "0.04",
+            "--data",
+        ])
+        .arg(&data)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&status.stdout),
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("regularised Coulomb friction mu = 0.04"),
+        "{report}"
+    );
+    assert!(!report.contains("simulation(s) failed"), "{report}");
+    let (_, rows) = read_csv(&out.join("table2_rmse.csv"));
+    let r = rmse_row(&rows, "force_ap_N");
+    assert!(r[0] < r[2] && r[2] < r[1], "{r:?}");
+}

@@ -210,3 +210,63 @@ fn a_left_knee_is_mirrored_in_and_out() {
     assert_eq!(l.metadata.side, Some(arthro_data::Side::Left));
     assert!(!l.metadata.mirrored_x);
 }
+
+#[test]
+fn friction_from_the_flag_or_the_model_file_changes_the_shear_and_is_checked() {
+    let dir = setup();
+    let run = |model: &str, extra: &[&str]| {
+        let mut args = vec![
+            "simulate",
+            "--model",
+            model,
+            "--trial",
+            "trial.csv",
+            "--scenario",
+            "dc",
+            "-o",
+            "out.csv",
+        ];
+        args.extend_from_slice(extra);
+        let out = arthro(&args, dir.path());
+        (
+            out.status.success(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (ok, stderr) = run("model.toml", &[]);
+    assert!(ok, "{stderr}");
+    let plain = read(&dir.path().join("out.csv"));
+    let (ok, stderr) = run("model.toml", &["--friction", "0.04"]);
+    assert!(ok, "{stderr}");
+    let with = read(&dir.path().join("out.csv"));
+    assert!(with.values("status").unwrap().iter().all(|s| *s == 0.0));
+    // DC prescribes AP and IE; friction adds a tangential force on the insert, so the AP shear
+    // differs in some frame (not the first: it has no slip history), while SI stays under its
+    // load.
+    let (a, b) = (
+        plain.values("force_ap_N").unwrap(),
+        with.values("force_ap_N").unwrap(),
+    );
+    assert_eq!(a[0], b[0]);
+    assert!(a.iter().zip(b).any(|(x, y)| (x - y).abs() > 1e-2));
+    // The model file's key gives the same run as the flag.
+    let text = std::fs::read_to_string(dir.path().join("model.toml")).unwrap();
+    let keyed = if text.contains("[contact]") {
+        text.replace("[contact]", "[contact]\nfriction = 0.04")
+    } else {
+        format!("{text}\n[contact]\nfriction = 0.04\n")
+    };
+    std::fs::write(dir.path().join("friction.toml"), keyed).unwrap();
+    let (ok, stderr) = run("friction.toml", &[]);
+    assert!(ok, "{stderr}");
+    assert_eq!(read(&dir.path().join("out.csv")), with);
+    // Out of range: refused, naming the key or the flag.
+    let (ok, stderr) = run("model.toml", &["--friction", "-0.1"]);
+    assert!(!ok && stderr.contains("--friction"), "{stderr}");
+    let bad = std::fs::read_to_string(dir.path().join("friction.toml"))
+        .unwrap()
+        .replace("friction = 0.04", "friction = 3.0");
+    std::fs::write(dir.path().join("bad.toml"), bad).unwrap();
+    let (ok, stderr) = run("bad.toml", &[]);
+    assert!(!ok && stderr.contains("[contact] friction"), "{stderr}");
+}

@@ -245,7 +245,6 @@ proptest! {
         prop_assert!(work >= 0.0, "work {work}");
         prop_assert!(r.friction_dissipation >= 0.0);
         prop_assert!((work - r.friction_dissipation).abs() <= 1e-9 * work.abs().max(1e-9));
-        let mut q = q;
         q.fe += dfe.to_radians();
         q.ie += die.to_radians();
         let r = at(&model, Some(&q0), &q);

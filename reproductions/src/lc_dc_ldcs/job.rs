@@ -27,6 +27,9 @@ pub struct Job {
     pub filter: FilterReading,
     /// Progress bar on stderr.
     pub progress: bool,
+    /// Coulomb friction coefficient of the analysis model's contact (0: frictionless; the
+    /// paper's FE model used 0.04).
+    pub friction: f64,
 }
 
 /// Trials of the quick run (our choice: one walking, one squat, one left knee), by file stem.
@@ -152,6 +155,7 @@ impl Job {
             progress: self.progress,
             figure3_trial: None,
             provenance,
+            friction: self.friction,
         };
         run_study(trials, sensitivity, &implant, &options, &self.out)
     }

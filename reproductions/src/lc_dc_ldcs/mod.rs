@@ -152,6 +152,9 @@ pub struct StudyOptions {
     pub figure3_trial: Option<String>,
     /// Text about the inputs for the report (data source, implant, mesh).
     pub provenance: Vec<String>,
+    /// Coulomb friction coefficient of the analysis model's contact (regularised,
+    /// arthro-contact's `Friction` with its default elastic slip); 0: frictionless.
+    pub friction: f64,
 }
 
 /// The simulations of one data set: per trial, per scenario, the outputs or the failure.
@@ -176,7 +179,9 @@ pub(crate) fn simulate_all(
         .map(|t| t.filtered(options.filter))
         .collect::<Result<_, _>>()?;
     // One joint model for the batch: the driver gives each simulation its own contact cache.
-    let model = arthro::scenarios::JointModel::new(implant.model.clone());
+    let friction = arthro::contact::Friction::coulomb(options.friction)
+        .map_err(|e| Error::Input(format!("--friction: {e}")))?;
+    let model = arthro::scenarios::JointModel::new(implant.model.clone()).with_friction(friction);
     let jobs: Vec<(usize, usize)> = (0..filtered.len())
         .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
         .collect();

@@ -315,7 +315,8 @@ pub(crate) fn render(
     let _ = writeln!(
         o,
         "- contact: elastic foundation with the Fregly et al. 2008 UHMWPE law (arthro-contact), \
-         not the paper's elastic-plastic FE inlay; no friction"
+         not the paper's elastic-plastic FE inlay; {}",
+        friction_text(options.friction)
     );
     let _ = writeln!(
         o,
@@ -456,12 +457,13 @@ pub(crate) fn render(
          measurements, unless `--data` names real trials: absolute values differ; the truth \
          implant deviates from the analysis implant by modelled creep and wear and a load-frame \
          misregistration, which is what makes DC's loads wrong here.\n\
-         - Model: elastic foundation (Fregly law, rigid femur, no friction) instead of the \
+         - Model: elastic foundation (Fregly law, rigid femur, {}) instead of the \
          paper's FE model (elastic-plastic inlay, 0.04 friction), and a parametric look-alike of \
          the Innex FIXUC unless `--implant` gives the CAMS-Knee surfaces.\n\
          - Figure 2's grey bands are drawn for the kinematics only (1 mm, 1 deg, Taylor 2017); \
          papers.md gives no number for the telemetry error.\n\
          - Filter: the paper does not say which zero-lag reading it used; this run used `{}`.\n",
+        friction_text(options.friction),
         options.filter.name()
     );
     let _ = writeln!(o, "## Timing\n");
@@ -506,5 +508,17 @@ fn table(o: &mut String, t: &[[f64; 3]; 12]) {
             t[ci][1],
             t[ci][2]
         );
+    }
+}
+
+/// The report's words for the analysis model's friction (`--friction`).
+fn friction_text(mu: f64) -> String {
+    if mu > 0.0 {
+        format!(
+            "regularised Coulomb friction mu = {mu} (`--friction`; elastic slip {} mm)",
+            arthro::contact::DEFAULT_ELASTIC_SLIP_MM
+        )
+    } else {
+        "no friction".to_string()
     }
 }

@@ -11,7 +11,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use arthro_contact::nalgebra::Vector3;
-use arthro_contact::{ContactOptions, FreglyLaw, LinearLaw, LogLaw, PressureLaw};
+use arthro_contact::{
+    ContactOptions, DEFAULT_ELASTIC_SLIP_MM, FreglyLaw, Friction, LinearLaw, LogLaw, PressureLaw,
+};
 use arthro_data::Trial;
 use arthro_geometry::{Implant, JointCoordinates, LengthUnit, Preset as ImplantPreset};
 use arthro_geometry::{StlOptions, read_stl};
@@ -42,6 +44,10 @@ pub struct Args {
     /// default such a size means the wrong `unit` in the model file and is refused).
     #[arg(long)]
     allow_any_size: bool,
+    /// Coulomb friction coefficient of the contact (regularised, arthro-contact's `Friction`);
+    /// overrides the model file's `[contact] friction`. Frictionless by default.
+    #[arg(long, value_name = "MU")]
+    friction: Option<f64>,
 }
 
 /// The model file.
@@ -106,6 +112,10 @@ fn default_poisson() -> f64 {
 #[serde(deny_unknown_fields)]
 struct ContactSpec {
     window_mm: Option<f64>,
+    /// Coulomb friction coefficient (arthro-contact's `Friction`); frictionless when absent.
+    friction: Option<f64>,
+    /// Elastic slip of the regularised friction, mm (arthro-contact's default when absent).
+    elastic_slip_mm: Option<f64>,
 }
 
 #[derive(Deserialize, Debug)]
@@ -235,6 +245,16 @@ fn load_model(
             JointModel::from_meshes(&femur, &insert, *insert_thickness_mm, law)?
         }
     };
+    if file.contact.friction.is_some() || file.contact.elastic_slip_mm.is_some() {
+        let friction = Friction::new(
+            file.contact.friction.unwrap_or(0.0),
+            file.contact
+                .elastic_slip_mm
+                .unwrap_or(DEFAULT_ELASTIC_SLIP_MM),
+        )
+        .with_context(|| format!("{}: [contact] friction", path.display()))?;
+        model = model.with_friction(friction);
+    }
     if let Some(window) = file.contact.window_mm {
         model = model.with_contact_options(ContactOptions {
             window,
@@ -308,7 +328,11 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.output,
         &[&args.model, &args.trial, Path::new(&args.scenario)],
     )?;
-    let (model, start) = load_model(&args.model, args.allow_any_size)?;
+    let (mut model, start) = load_model(&args.model, args.allow_any_size)?;
+    if let Some(mu) = args.friction {
+        let slip = model.contact().friction().elastic_slip_mm();
+        model = model.with_friction(Friction::new(mu, slip).context("--friction")?);
+    }
     let scenario = load_scenario(&args.scenario)?;
     let input = Trial::read_csv(&args.trial)
         .with_context(|| format!("reading the trial {}", args.trial.display()))?;
