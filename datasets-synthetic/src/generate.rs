@@ -17,7 +17,7 @@ use crate::truth::{Misregistration, TruthModel, TruthParams};
 use crate::{Activity, Error, SUBJECTS, Side, Subject};
 
 /// Bumped whenever the generated numbers change, so cached data sets are regenerated.
-pub const GENERATOR_REVISION: u32 = 2;
+pub const GENERATOR_REVISION: u32 = 3;
 
 /// The default base seed (our choice).
 pub const DEFAULT_SEED: u64 = 2017;

@@ -8,7 +8,8 @@
 //!    (magnitudes of instrumented knees, Kutzner et al. 2010), scaled per subject by seeded
 //!    factors;
 //! 2. [`truth`]: the true kinematics are the load-control (`lc`) equilibrium of those loads on a
-//!    truth implant (the ultra-congruent preset with a creep-and-wear deviation of the insert),
+//!    truth implant (the ultra-congruent preset with a creep-and-wear deviation of the insert,
+//!    friction 0.04 and a softer foundation on a compliant support, after the paper's FE model),
 //!    and the true loads are its contact wrench, reported in a slightly misregistered load frame;
 //! 3. [`measurement`]: the measured trial adds seeded fluoroscopy and telemetry errors
 //!    ([`ErrorModel`], with a kinematic scale for half- and double-error runs);

@@ -20,9 +20,18 @@
 //!   drawn per subject. The sizes are our choice (issue 6's example); they are of the order of
 //!   the component placement and calibration tolerances one would expect, not a measured value.
 //!
+//! - **Contact mechanics** differ from the analysis model's as the LDCS paper's FE model differs
+//!   from an elastic foundation: regularised Coulomb friction, mu = [`TRUTH_FRICTION`] (0.04, the
+//!   paper's FE value; the in vivo value is not known); the Fregly et al. 2008 law with its
+//!   pressure scaled by [`FOUNDATION_PRESSURE_SCALE`] and a support that sinks by
+//!   [`SUPPORT_COMPLIANCE_MM_PER_N`] times the axial force, fitted (our choice of form) to the
+//!   CalculiX FE / EF ratios of papers.md on the ultra-congruent dish (indentation 1.67-1.82
+//!   times, peak pressure 0.72-0.78 times; [`foundation_at_load`]).
+//!
 //! The true kinematics are the equilibrium of the contact on this truth implant under the trial's
 //! loads, in load control with flexion prescribed ([`arthro_scenarios::Scenario::lc`]: AA, IE,
-//! AP, SI under the loads, ML free), each frame started from the previous frame's solution. The
+//! AP, SI under the loads, ML free), solved by the arthro-scenarios trial driver (its start
+//! strategy and friction state), then lowered by the support's sink. The
 //! true loads written to the trial are the truth implant's contact wrench at that equilibrium,
 //! expressed in the load frame: they equal the template's loads in the four load-controlled
 //! generalized forces, and differ in the ML force (ML is free, so the contact's ML generalized
@@ -30,17 +39,92 @@
 //! geometry gives).
 
 use arthro_contact::{
-    ContactModel, ContactOptions, FemoralSurface, FreglyLaw, InsertLayer, Thickness,
+    ContactModel, ContactOptions, FemoralSurface, FreglyLaw, Friction, InsertLayer, Thickness,
 };
+use arthro_data::CanonicalChannel;
 use arthro_geometry::implant::{Implant, Preset};
 use arthro_geometry::{Compartment, Dof, JointCoordinates, TriMesh};
 use arthro_scenarios::{
-    ContactJointModel, FrameSolution, FrameStatus, FrameTargets, Scenario, SolverOptions, Wrench,
-    solve_frame_with_restarts,
+    ContactJointModel, Control, DriverOptions, FrameReport, FrameStatus, FrameTargets, JointModel,
+    Preset as ScenarioPreset, Scenario, Series, SolverOptions, Wrench, simulate_trial,
+    solve_frame_with_restarts, trial_from_targets,
 };
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
 
 use crate::Error;
+
+/// Pressure scale of the truth's Fregly law (the analysis model's law times this; our choice,
+/// fitted by `examples/foundation_ratios.rs` so that on the unworn ultra-congruent dish at 1000
+/// and 2000 N the truth's peak pressure is the CalculiX FE's fraction of the elastic
+/// foundation's, 0.72 / 0.78, papers.md "CalculiX").
+pub const FOUNDATION_PRESSURE_SCALE: f64 = 0.67;
+
+/// Compliance of the truth insert's support (mm/N): the insert sinks along the tibial axis by
+/// this times the compressive axial force, in series with the foundation (the bulk deflection
+/// of the FE inlay that an elastic foundation lacks). Our choice, fitted with
+/// [`FOUNDATION_PRESSURE_SCALE`] so that the truth's indentation is the CalculiX FE's multiple of
+/// the elastic foundation's, 1.67 / 1.82 at 1000 / 2000 N.
+pub const SUPPORT_COMPLIANCE_MM_PER_N: f64 = 3.5e-6;
+
+/// Indentation (mm, from first touch) and peak pressure (MPa) of the unworn ultra-congruent
+/// preset at the truth's element sizes under `load_n` (N) straight down at the nominal pose,
+/// with the Fregly law scaled by `pressure_scale` and a support of `compliance_mm_per_n`:
+/// the comparison of papers.md's CalculiX results (FE against EF), for the truth foundation
+/// against the analysis model's (`pressure_scale = 1`, `compliance = 0`).
+///
+/// # Errors
+/// [`Error::Model`] if the implant cannot be built or the frame does not converge.
+pub fn foundation_at_load(
+    pressure_scale: f64,
+    compliance_mm_per_n: f64,
+    load_n: f64,
+) -> Result<(f64, f64), Error> {
+    let mut params = Preset::UltraCongruent.params().with_element_size(1.2);
+    params.femur.element_size_mm = 0.8;
+    let implant = Implant::build(params).map_err(|e| Error::model("implant", &e))?;
+    let contact = ContactModel::from_implant(&implant, scaled_fregly(pressure_scale)?)
+        .map_err(|e| Error::model("contact", &e))?;
+    let nominal = implant.nominal_coordinates();
+    let mut model = ContactJointModel::new(&contact);
+    let options = TruthParams::default_solver();
+    let mut solve = |load: f64| {
+        let w = Wrench::new(Vector3::new(0.0, 0.0, -load), Vector3::zeros());
+        let mut scenario = Scenario::lc(&FrameTargets {
+            loads: w,
+            coordinates: nominal,
+        });
+        for dof in Dof::ALL {
+            if dof != Dof::Si {
+                scenario.set(dof, Control::Displacement(nominal.get(dof)));
+            }
+        }
+        let mut start = nominal;
+        start.si += 0.2;
+        let sol = solve_frame_with_restarts(&mut model, &scenario, (start, &[]), &options)
+            .and_then(|s| s.require_converged(&options))
+            .map_err(|e| Error::model("foundation", &e))?;
+        let r = model
+            .contact_at(&sol.coordinates)
+            .map_err(|e| Error::model("foundation", &e))?;
+        Ok::<_, Error>((
+            sol.coordinates.si - compliance_mm_per_n * load,
+            r.total.peak_pressure,
+        ))
+    };
+    // "First touch" is read at 1 N (the faceted surfaces touch before the nominal pose).
+    let (touch, _) = solve(1.0)?;
+    let (si, peak) = solve(load_n)?;
+    let indentation = touch - si;
+    Ok((indentation, peak))
+}
+
+/// The Fregly et al. 2008 law with its pressure scaled by `scale`: `FreglyLaw(eps0, scale p0,
+/// n, nu)` gives `scale` times the default law's pressure at every depth (its depth-pressure
+/// relation `d = c h (p + n p^n / p0^(n-1))` with `c` proportional to `1 / p0`).
+fn scaled_fregly(scale: f64) -> Result<FreglyLaw, Error> {
+    let (eps0, p0, n, nu) = FreglyLaw::default().parameters();
+    FreglyLaw::new(eps0, scale * p0, n, nu).map_err(|e| Error::model("truth law", &e))
+}
 
 /// One compartment's creep-and-wear patch (mm).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -127,7 +211,18 @@ pub struct TruthParams {
     /// Acceptance of a frame on which Newton stalls above the solver tolerances
     /// ([`Acceptance`]). Such a frame is kept and counted ([`TruthSolution::relaxed_frames`]).
     pub acceptance: Acceptance,
+    /// Coulomb friction coefficient of the truth's contact (regularised, arthro-contact's
+    /// `Friction` with its default elastic slip): [`TRUTH_FRICTION`].
+    pub friction: f64,
+    /// Pressure scale of the truth's Fregly law: [`FOUNDATION_PRESSURE_SCALE`].
+    pub pressure_scale: f64,
+    /// Support compliance, mm/N: [`SUPPORT_COMPLIANCE_MM_PER_N`].
+    pub support_compliance_mm_per_n: f64,
 }
+
+/// The truth's friction coefficient: 0.04, the LDCS paper's FE model (papers.md A). The in vivo
+/// coefficient of the subjects' implants is not known.
+pub const TRUTH_FRICTION: f64 = 0.04;
 
 /// Residual bounds for keeping a stalled frame: a force residual up to
 /// `max(min_force_n, force_fraction |F|)` and a moment residual up to
@@ -192,6 +287,9 @@ impl TruthParams {
             misregistration,
             solver: Self::default_solver(),
             acceptance: Acceptance::default(),
+            friction: TRUTH_FRICTION,
+            pressure_scale: FOUNDATION_PRESSURE_SCALE,
+            support_compliance_mm_per_n: SUPPORT_COMPLIANCE_MM_PER_N,
         }
     }
 
@@ -215,7 +313,7 @@ impl TruthParams {
 /// pressure law ([`FreglyLaw::default`]) and the load-frame misregistration.
 #[derive(Debug)]
 pub struct TruthModel {
-    contact: ContactModel<FreglyLaw>,
+    joint: JointModel<FreglyLaw>,
     nominal: JointCoordinates,
     params: TruthParams,
     max_deviation_mm: f64,
@@ -260,14 +358,17 @@ impl TruthModel {
             .map_err(|e| Error::model("femoral surface", &e))?;
         // Serial contact passes: the generator runs trials in parallel instead, which keeps the
         // cores busier than a parallel pass over a few thousand elements (results identical).
-        let contact = ContactModel::new(layer, surface, FreglyLaw::default())
+        let friction =
+            Friction::coulomb(params.friction).map_err(|e| Error::model("truth friction", &e))?;
+        let contact = ContactModel::new(layer, surface, scaled_fregly(params.pressure_scale)?)
             .with_options(ContactOptions {
                 parallel: false,
                 ..ContactOptions::default()
             })
-            .map_err(|e| Error::model("contact options", &e))?;
+            .map_err(|e| Error::model("contact options", &e))?
+            .with_friction(friction);
         Ok(Self {
-            contact,
+            joint: JointModel::new(contact),
             nominal: implant.nominal_coordinates(),
             params,
             max_deviation_mm,
@@ -284,9 +385,9 @@ impl TruthModel {
         self.max_deviation_mm
     }
 
-    /// The contact model (deviated insert, femur, law).
+    /// The contact model (deviated insert, femur, scaled law, friction).
     pub fn contact(&self) -> &ContactModel<FreglyLaw> {
-        &self.contact
+        self.joint.contact()
     }
 
     /// The implant's nominal coordinates (femur touching the undeviated dish lowest points).
@@ -294,48 +395,33 @@ impl TruthModel {
         self.nominal
     }
 
-    /// Whether a stalled frame is in contact and within the acceptance tolerances.
-    fn acceptable(&self, sol: &FrameSolution, loads: &Wrench) -> bool {
+    /// Whether a stalled frame is in contact and within the acceptance tolerances (its
+    /// largest residual relative to the solver tolerance, within the bound of its kind).
+    fn acceptable(&self, frame: &FrameReport, loads: &Wrench) -> bool {
         let a = self.params.acceptance;
         let f = loads.force.norm();
-        let force = a.min_force_n.max(a.force_fraction * f);
-        let moment = a.min_moment_nmm.max(a.lever_mm * f);
-        sol.status == FrameStatus::NotConverged
-            && Dof::ALL.iter().all(|d| {
-                let tol = if d.is_rotation() { moment } else { force };
-                sol.residual[d.index()].abs() <= tol
-            })
-    }
-
-    fn solve_one(
-        &self,
-        model: &mut ContactJointModel<'_, FreglyLaw>,
-        fe: f64,
-        loads: Wrench,
-        start: &JointCoordinates,
-        what: &str,
-        i: usize,
-    ) -> Result<FrameSolution, Error> {
-        let mut q = *start;
-        q.fe = fe;
-        let frame = FrameTargets {
-            loads,
-            coordinates: q,
+        let bound = if frame.worst_dof.is_rotation() {
+            a.min_moment_nmm.max(a.lever_mm * f)
+        } else {
+            a.min_force_n.max(a.force_fraction * f)
         };
-        // The driver's start strategy: this start, then seated in SI (from it and from above).
-        solve_frame_with_restarts(model, &Scenario::lc(&frame), (q, &[]), &self.params.solver)
-            .map_err(|e| Error::model(&format!("{what} frame {i}"), &e))
+        frame.status == FrameStatus::NotConverged && frame.worst_residual.abs() <= bound
     }
 
     /// Solves a trial in load control (`lc`): per frame, flexion `fe_rad[i]` prescribed and the
-    /// loads `loads_in_load_frame[i]` (N, N*mm, load frame) applied, each frame started from the
-    /// previous solution (the first from the nominal pose at the first flexion angle).
-    ///
-    /// This loop is private to the generator until arthro-scenarios has a trial driver.
+    /// loads `loads_in_load_frame[i]` (N, N*mm, load frame) applied, through the arthro-scenarios
+    /// trial driver (`simulate_trial`: its start strategy, time extrapolation, last solution,
+    /// then seated in SI, and the friction state committed at each converged frame), the first
+    /// frame from the nominal pose at the first flexion angle. Frames are taken as evenly spaced
+    /// (the templates' 100 Hz). The support's sink ([`TruthParams::support_compliance_mm_per_n`])
+    /// is then applied to each frame: the insert, and with it the contact, moves down the tibial
+    /// axis by the compliance times the compressive axial force, which lowers SI by that much
+    /// and moves the contact forces' points of application with it.
     ///
     /// # Errors
-    /// [`Error::Model`] if the contact cannot be evaluated; [`Error::FrameFailed`] for the first
-    /// frame that does not converge.
+    /// [`Error::Model`] if the trial cannot be built or the contact cannot be evaluated;
+    /// [`Error::FrameFailed`] for the first frame that does not converge and is not within
+    /// [`TruthParams::acceptance`].
     pub fn solve_lc(
         &self,
         fe_rad: &[f64],
@@ -343,60 +429,69 @@ impl TruthModel {
         what: &str,
     ) -> Result<TruthSolution, Error> {
         let options = self.params.solver;
-        let mut model = ContactJointModel::new(&self.contact);
-        let mut q = self.nominal;
+        let targets: Vec<FrameTargets> = fe_rad
+            .iter()
+            .zip(loads_in_load_frame)
+            .map(|(&fe, w)| {
+                let mut q = self.nominal;
+                q.fe = fe;
+                FrameTargets {
+                    loads: self.params.misregistration.to_implant_frame(w),
+                    coordinates: q,
+                }
+            })
+            .collect();
+        let time: Vec<f64> = (0..targets.len()).map(|i| i as f64 * 0.01).collect();
+        let trial = trial_from_targets(time, &targets).map_err(|e| Error::model(what, &e))?;
+        let mut start = self.nominal;
+        start.fe = fe_rad.first().copied().unwrap_or(0.0);
+        let driver = DriverOptions {
+            solver: options,
+            start: Some(start),
+        };
+        let sim = simulate_trial(&self.joint, &trial, &ScenarioPreset::Lc, &driver)
+            .map_err(|e| Error::model(what, &e))?;
         let mut out = TruthSolution {
-            coordinates: Vec::with_capacity(fe_rad.len()),
-            loads: Vec::with_capacity(fe_rad.len()),
-            iterations: Vec::with_capacity(fe_rad.len()),
+            coordinates: Vec::with_capacity(targets.len()),
+            loads: Vec::with_capacity(targets.len()),
+            iterations: sim.frames.iter().map(|f| f.iterations).collect(),
             relaxed_frames: 0,
         };
-        let mut previous: Option<(f64, Wrench)> = None;
-        for (i, (&fe, w)) in fe_rad.iter().zip(loads_in_load_frame).enumerate() {
-            let loads = self.params.misregistration.to_implant_frame(w);
-            let mut sol = self.solve_one(&mut model, fe, loads, &q, what, i)?;
-            // Continuation: a frame that fails from the previous solution is approached in
-            // SUBSTEPS equal steps of flexion and loads from the previous frame; only the last
-            // substep's solution is kept, and it must converge.
-            const SUBSTEPS: usize = 8;
-            if let (false, Some((fe0, w0))) = (sol.is_converged(), previous) {
-                let mut qs = q;
-                for k in 1..=SUBSTEPS {
-                    let t = k as f64 / SUBSTEPS as f64;
-                    let wk = Wrench::new(
-                        w0.force + (loads.force - w0.force) * t,
-                        w0.moment + (loads.moment - w0.moment) * t,
-                    );
-                    sol = self.solve_one(&mut model, fe0 + (fe - fe0) * t, wk, &qs, what, i)?;
-                    if !sol.is_converged() {
-                        break;
-                    }
-                    qs = sol.coordinates;
-                }
-            }
-            if !sol.is_converged() && self.acceptable(&sol, &loads) {
-                out.relaxed_frames += 1;
-            } else if !sol.is_converged() {
-                let (dof, residual) = sol.worst_residual(&options);
+        for f in sim.failures() {
+            if !self.acceptable(f, &targets[f.frame].loads) {
                 return Err(Error::FrameFailed {
                     trial: what.to_string(),
-                    frame: i,
-                    status: sol.status.to_string(),
-                    dof: dof.name(),
-                    residual,
-                    at: format!("{:.3}", sol.coordinates),
+                    frame: f.frame,
+                    status: f.status.to_string(),
+                    dof: f.worst_dof.name(),
+                    residual: f.worst_residual,
+                    at: String::new(),
                 });
             }
-            previous = Some((fe, loads));
-            q = sol.coordinates;
-            let res = model
-                .contact_at(&q)
-                .map_err(|e| Error::model(&format!("{what} frame {i}"), &e))?;
-            let wc = res.wrench;
+            out.relaxed_frames += 1;
+        }
+        let series = |c: CanonicalChannel| sim.series(Series::Canonical(c));
+        let (fx, fy, fz) = (
+            series(CanonicalChannel::ForceMl),
+            series(CanonicalChannel::ForceAp),
+            series(CanonicalChannel::ForceSi),
+        );
+        let (mx, my, mz) = (
+            series(CanonicalChannel::MomentFe),
+            series(CanonicalChannel::MomentAa),
+            series(CanonicalChannel::MomentIe),
+        );
+        for (i, mut q) in sim.coordinates().into_iter().enumerate() {
+            let w =
+                Wrench::from_newton_and_newton_metres([fx[i], fy[i], fz[i]], [mx[i], my[i], mz[i]]);
+            // The support's sink: the insert moves by -s z, so does every contact point.
+            let sink = self.params.support_compliance_mm_per_n * (-w.force.z).max(0.0);
+            q.si -= sink;
+            let shift = Vector3::new(0.0, 0.0, -sink);
+            let w = Wrench::new(w.force, w.moment + shift.cross(&w.force));
             out.coordinates.push(q);
             out.loads
-                .push(self.params.misregistration.to_load_frame(&wc));
-            out.iterations.push(sol.iterations);
+                .push(self.params.misregistration.to_load_frame(&w));
         }
         Ok(out)
     }

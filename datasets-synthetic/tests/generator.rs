@@ -294,7 +294,7 @@ fn the_true_trial_rerun_in_load_control_reproduces_its_kinematics() {
     let mut model = ContactJointModel::new(truth.contact());
     let mut worst = [0.0f64; 6];
     for (i, q) in rerun.coordinates.iter().enumerate() {
-        let q_true = JointCoordinates::from_degrees_mm(
+        let mut q_true = JointCoordinates::from_degrees_mm(
             ch(CanonicalChannel::Fe)[i],
             ch(CanonicalChannel::Aa)[i],
             ch(CanonicalChannel::Ie)[i],
@@ -309,8 +309,13 @@ fn the_true_trial_rerun_in_load_control_reproduces_its_kinematics() {
         // offset of the re-run's equilibrium; the re-run's own residual (within the solver
         // tolerance tol_i) adds about tol_i / k_ii. Allowed: 10x their sum, the margin
         // covering the nonlinearity of the contact over that offset.
-        let resp = model.evaluate(&q_true).unwrap();
+        // Revision 3: the contact sits above the support's sink (the truth's SI plus the
+        // compliance times the axial force), and its friction state is the one committed at
+        // the previous frame's contact pose, as in the truth's own solve.
         let w_implant = truth.params().misregistration.to_implant_frame(&loads[i]);
+        let sink = truth.params().support_compliance_mm_per_n * (-w_implant.force.z).max(0.0);
+        q_true.si += sink;
+        let resp = model.evaluate(&q_true).unwrap();
         let applied = w_implant.generalized_force(&q_true.jacobian());
         let unknowns = [Dof::Aa, Dof::Ie, Dof::Ml, Dof::Ap, Dof::Si];
         let mut r = nalgebra::SVector::<f64, 5>::zeros();
@@ -326,6 +331,8 @@ fn the_true_trial_rerun_in_load_control_reproduces_its_kinematics() {
         for (a, dof) in unknowns.iter().enumerate() {
             let d = dof.index();
             let allowed = 10.0 * (dq[a].abs() + tol.tolerance(*dof) / kk[(a, a)].abs());
+            let mut q = *q;
+            q.si += sink;
             let diff = (q.to_array()[d] - q_true.to_array()[d]).abs();
             worst[d] = worst[d].max(diff / allowed);
             assert!(
@@ -335,6 +342,7 @@ fn the_true_trial_rerun_in_load_control_reproduces_its_kinematics() {
                 kk[(a, a)]
             );
         }
+        model.commit_friction(&q_true).unwrap();
     }
     println!("worst difference / allowed per DOF: {worst:?}");
 }
@@ -464,4 +472,29 @@ fn ensure_measured_shares_the_truth_and_matches_a_full_generation() {
     datasets_synthetic::ensure_measured(shared.path(), &with(0.5)).unwrap();
     assert!(csv.exists());
     assert_eq!(std::fs::read_to_string(&stamp).unwrap(), with(0.5).stamp());
+}
+
+#[test]
+fn the_truth_foundation_follows_the_calculix_fe_against_the_elastic_foundation() {
+    // papers.md, CalculiX on the ultra-congruent dish, FE / linear EF at 1000 / 2000 N:
+    // indentation 1.67 / 1.82, peak pressure 0.72 / 0.78. The truth's foundation against the
+    // analysis model's, on the same (unworn) dish: each ratio within 5 % of the FE's.
+    use datasets_synthetic::truth::{
+        FOUNDATION_PRESSURE_SCALE, SUPPORT_COMPLIANCE_MM_PER_N, foundation_at_load,
+    };
+    for (load, indentation_fe, peak_fe) in [(1000.0, 1.67, 0.72), (2000.0, 1.82, 0.78)] {
+        let (d_ef, p_ef) = foundation_at_load(1.0, 0.0, load).unwrap();
+        let (d, p) =
+            foundation_at_load(FOUNDATION_PRESSURE_SCALE, SUPPORT_COMPLIANCE_MM_PER_N, load)
+                .unwrap();
+        let (ri, rp) = (d / d_ef, p / p_ef);
+        assert!(
+            (ri / indentation_fe - 1.0).abs() < 0.05,
+            "{load} N: indentation ratio {ri}"
+        );
+        assert!(
+            (rp / peak_fe - 1.0).abs() < 0.05,
+            "{load} N: peak ratio {rp}"
+        );
+    }
 }
