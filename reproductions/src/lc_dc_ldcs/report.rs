@@ -336,6 +336,7 @@ pub(crate) fn render(
     let (claims, j) = claims(c);
     let _ = writeln!(o, "## Claims\n");
     let _ = writeln!(o, "{}\n", ClaimCounts::of(&claims).sentence());
+    let _ = writeln!(o, "{}\n", reasoning_claims(&claims, options.friction));
     let _ = writeln!(
         o,
         "| # | claim (paper) | paper | ours | direction | magnitude (test) | by construction |"
@@ -521,4 +522,35 @@ fn friction_text(mu: f64) -> String {
     } else {
         "no friction".to_string()
     }
+}
+
+/// Which claims test the paper's reasoning, and what they show in this run: LC's kinematic
+/// errors (claims 1, 2) and LC's extension-moment error (12) arise, in the paper, from the FE
+/// model's contact differing from the knee's; they test that only where the analysis model is
+/// not the process that made the data (datasets-synthetic revision 3: friction, a softer
+/// foundation on a compliant support).
+fn reasoning_claims(claims: &[Claim], mu: f64) -> String {
+    let word = |i: usize| {
+        claims.get(i).map_or("not computed".to_string(), |k| {
+            format!(
+                "direction {}, magnitude {} ({})",
+                k.direction.word(),
+                k.magnitude.word(),
+                k.ours
+            )
+        })
+    };
+    format!(
+        "Claims 1 and 2 (LC's kinematic errors) and 12 (the extension-moment error above 5 Nm, \
+         LC included) test the paper's reasoning, that a contact model which differs from the \
+         knee's misses the kinematics under load control and the extension moment in every \
+         scenario, only when the data come from contact mechanics other than the analysis \
+         model's (the synthetic truth of datasets-synthetic revision 3: friction 0.04, a softer \
+         foundation on a compliant support, with the wear patch and misregistration). Analysis \
+         model friction {}: claim 1 {}; claim 2 {}; claim 12 {}.",
+        friction_text(mu),
+        word(0),
+        word(1),
+        word(11)
+    )
 }
