@@ -24,11 +24,12 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Implant, Pose, Wrench};
-use nalgebra::{Matrix3, Point3, Vector3};
+use arthro_geometry::{Dof, Implant, JointJacobian, Pose, Wrench};
+use nalgebra::{Matrix3, Matrix6, Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::ContactError;
+use crate::friction::Friction;
 use crate::law::{LawPoint, PressureLaw};
 use crate::layer::InsertLayer;
 use crate::surface::{FemoralSurface, NO_TRIANGLE};
@@ -77,9 +78,16 @@ impl Default for ContactOptions {
 /// femoral surface crosses each element's search segment once (true of articular surfaces within
 /// a few-mm window); where it crosses more than once a warm cache may follow the crossing it saw
 /// last.
+///
+/// The cache also holds the friction state ([`ContactModel::commit_friction`]): per element the
+/// femoral material point from which its slip is measured ([`crate::friction`]). It is a state
+/// of the trial, not a speed-up, and [`ContactCache::clear`] keeps it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactCache {
     pub(crate) entries: Vec<CacheEntry>,
+    /// The friction state: per element, the femoral material point (femoral frame, mm) from
+    /// which its slip is measured ([`crate::friction`]); `None` before any reference.
+    pub(crate) friction_anchors: Option<Vec<Vector3<f64>>>,
 }
 
 /// One element's memory.
@@ -110,6 +118,7 @@ impl ContactCache {
     pub fn new(elements: usize) -> Self {
         Self {
             entries: vec![CacheEntry::EMPTY; elements],
+            friction_anchors: None,
         }
     }
 
@@ -123,7 +132,19 @@ impl ContactCache {
         self.entries.is_empty()
     }
 
-    /// Forgets everything remembered.
+    /// Whether the cache holds a friction state (set by [`ContactModel::reset_friction`] or
+    /// [`ContactModel::commit_friction`]); without one there is no friction force.
+    pub fn has_friction_state(&self) -> bool {
+        self.friction_anchors.is_some()
+    }
+
+    /// Forgets the friction state: the next evaluation has no slip history (no friction force).
+    pub fn clear_friction(&mut self) {
+        self.friction_anchors = None;
+    }
+
+    /// Forgets the search memory (the friction state is kept: it is the trial's state, not a
+    /// speed-up; [`ContactCache::clear_friction`] forgets it).
     pub fn clear(&mut self) {
         self.entries.iter_mut().for_each(|e| *e = CacheEntry::EMPTY);
     }
@@ -181,6 +202,15 @@ pub struct ContactResult {
     pub depth: Vec<f64>,
     /// Elements whose law failed (left out of the sums); empty for a valid evaluation.
     pub failures: Vec<ElementFailure>,
+    /// The friction part of [`ContactResult::wrench`] (N, N*mm at the tibial origin); zero
+    /// without friction or without a friction reference ([`crate::friction`]).
+    pub friction: Wrench,
+    /// The friction potential at frozen pressure, `sum mu p A phi(|s|)` (N*mm; 0 without
+    /// friction), for a solver's merit function ([`crate::friction`]).
+    pub friction_potential: f64,
+    /// The work the femur does against friction over the slip since the reference,
+    /// `sum f . s` (N*mm, never negative; 0 without friction).
+    pub friction_dissipation: f64,
 }
 
 impl ContactResult {
@@ -266,6 +296,7 @@ pub struct ContactModel<L> {
     surface: FemoralSurface,
     law: L,
     options: ContactOptions,
+    friction: Friction,
 }
 
 /// Pose data the element pass needs, precomputed once per evaluation.
@@ -286,6 +317,7 @@ impl<L: PressureLaw> ContactModel<L> {
             surface,
             law,
             options: ContactOptions::default(),
+            friction: Friction::NONE,
         }
     }
 
@@ -321,6 +353,17 @@ impl<L: PressureLaw> ContactModel<L> {
         }
         self.options = options;
         Ok(self)
+    }
+
+    /// Replaces the friction ([`crate::friction`]; frictionless by default).
+    pub fn with_friction(mut self, friction: Friction) -> Self {
+        self.friction = friction;
+        self
+    }
+
+    /// The friction ([`Friction::NONE`] unless set).
+    pub fn friction(&self) -> &Friction {
+        &self.friction
     }
 
     /// The insert layer.
@@ -361,7 +404,143 @@ impl<L: PressureLaw> ContactModel<L> {
         cache: &mut ContactCache,
     ) -> Result<ContactResult, ContactError> {
         let states = self.element_pass(pose, cache)?;
-        Ok(self.reduce(&states))
+        let mut result = self.reduce(&states);
+        if let (true, Some(anchors)) = (self.friction.is_active(), &cache.friction_anchors) {
+            let f = self.friction_pass(pose, anchors, &states, None);
+            f.add_to(&mut result);
+        }
+        Ok(result)
+    }
+
+    /// Starts the friction state at `pose` (femoral frame to tibial frame): every element's slip
+    /// is measured from the femoral point that lies at its centroid at `pose`, with no stored
+    /// slip ([`crate::friction`]). Without friction in the model it does nothing.
+    ///
+    /// # Errors
+    /// [`ContactError::CacheMismatch`] when `cache` was built for another layer.
+    pub fn reset_friction(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+    ) -> Result<(), ContactError> {
+        if cache.len() != self.layer.len() {
+            return Err(ContactError::CacheMismatch {
+                cache: cache.len(),
+                layer: self.layer.len(),
+            });
+        }
+        if !self.friction.is_active() {
+            return Ok(());
+        }
+        let rot_t = pose.rotation.to_rotation_matrix().matrix().transpose();
+        let origin = pose.translation.vector;
+        let anchors = self
+            .layer
+            .centroids
+            .iter()
+            .map(|c| rot_t * (c - origin))
+            .collect();
+        cache.friction_anchors = Some(anchors);
+        Ok(())
+    }
+
+    /// Commits the friction state at `pose`, a converged frame's pose: the slips of the next
+    /// frames are measured from it ([`crate::friction`]). An element in contact that slid
+    /// beyond the elastic slip keeps a slip of exactly `s_e` along its sliding (its anchor is
+    /// dragged behind it); one that sticks keeps its anchor (and its stored elastic slip); one
+    /// out of contact starts afresh at `pose`. Without a state yet, as
+    /// [`ContactModel::reset_friction`]. Without friction in the model it does nothing.
+    ///
+    /// # Errors
+    /// Those of [`ContactModel::evaluate`] at `pose`.
+    pub fn commit_friction(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+    ) -> Result<(), ContactError> {
+        if !self.friction.is_active() {
+            return Ok(());
+        }
+        let states = self.element_pass(pose, cache)?;
+        let Some(mut anchors) = cache.friction_anchors.take() else {
+            return self.reset_friction(pose, cache);
+        };
+        let rot = *pose.rotation.to_rotation_matrix().matrix();
+        let rot_t = rot.transpose();
+        let origin = pose.translation.vector;
+        let slip_e = self.friction.elastic_slip_mm();
+        for (i, (s, anchor)) in states.iter().zip(anchors.iter_mut()).enumerate() {
+            let c = self.layer.centroids[i];
+            if s.status != ElementStatus::InContact {
+                *anchor = rot_t * (c - origin);
+                continue;
+            }
+            let n = self.layer.normals[i];
+            let x = rot * *anchor + origin;
+            let dx = x - c;
+            let slip = dx - n * n.dot(&dx);
+            let r = slip.norm();
+            if r > slip_e {
+                // Drag the anchor back along the slip until it is s_e behind.
+                *anchor = rot_t * (x - slip * ((r - slip_e) / r) - origin);
+            }
+        }
+        cache.friction_anchors = Some(anchors);
+        Ok(())
+    }
+
+    /// The friction forces of the elements in contact (module [`crate::friction`]), in index
+    /// order; with `jac`, also their wrench derivative with respect to the joint coordinates.
+    pub(crate) fn friction_pass(
+        &self,
+        pose: &Pose,
+        anchors: &[Vector3<f64>],
+        states: &[ElementState],
+        jac: Option<&JointJacobian>,
+    ) -> FrictionSums {
+        let fr = &self.friction;
+        let mu = fr.mu();
+        let rot = *pose.rotation.to_rotation_matrix().matrix();
+        let origin = pose.translation.vector;
+        let mut sums = FrictionSums::default();
+        for (i, s) in states.iter().enumerate() {
+            if s.status != ElementStatus::InContact {
+                continue;
+            }
+            let c = self.layer.centroids[i];
+            let n = self.layer.normals[i];
+            let a = self.layer.areas[i];
+            let p = s.law.pressure;
+            let x = rot * anchors[i] + origin;
+            let dx = x - c;
+            let slip = dx - n * n.dot(&dx);
+            let gain = fr.gain(&slip);
+            let f = slip * (mu * p * a * gain);
+            sums.force += f;
+            sums.moment += c.cross(&f);
+            sums.potential += mu * p * a * fr.potential(&slip);
+            sums.dissipation += f.dot(&slip);
+            if let Some(jac) = jac {
+                let m = s.hit_normal;
+                let mn = m.dot(&n);
+                let y = c - n * s.depth;
+                for dof in Dof::ALL {
+                    let k = dof.index();
+                    let dd = -m.dot(&jac.point_velocity(dof, &y)) / mn;
+                    let u = jac.point_velocity(dof, &x);
+                    let ds = u - n * n.dot(&u);
+                    let df = (slip * (s.law.stiffness * dd * gain)
+                        + fr.direction_derivative(&slip, &ds) * p)
+                        * (mu * a);
+                    let dm = c.cross(&df);
+                    for r in 0..3 {
+                        sums.derivative[(r, k)] += df[r];
+                        sums.derivative[(r + 3, k)] += dm[r];
+                    }
+                }
+            }
+        }
+        sums
     }
 
     /// Runs the per-element pass (in parallel if asked), one state per element.
@@ -551,7 +730,34 @@ impl<L: PressureLaw> ContactModel<L> {
             pressure,
             depth,
             failures,
+            friction: Wrench::default(),
+            friction_potential: 0.0,
+            friction_dissipation: 0.0,
         }
+    }
+}
+
+/// The sums of [`ContactModel::friction_pass`].
+#[derive(Debug, Clone, Copy, Default)]
+pub(crate) struct FrictionSums {
+    pub force: Vector3<f64>,
+    pub moment: Vector3<f64>,
+    pub potential: f64,
+    pub dissipation: f64,
+    /// Rows `F, M`, columns `Dof::ALL` (zero unless asked for).
+    pub derivative: Matrix6<f64>,
+}
+
+impl FrictionSums {
+    /// Adds the friction wrench to `result`'s wrench and records its parts.
+    pub fn add_to(&self, result: &mut ContactResult) {
+        result.wrench = Wrench::new(
+            result.wrench.force + self.force,
+            result.wrench.moment + self.moment,
+        );
+        result.friction = Wrench::new(self.force, self.moment);
+        result.friction_potential = self.potential;
+        result.friction_dissipation = self.dissipation;
     }
 }
 

@@ -304,7 +304,7 @@ pub(crate) fn render(
     [
         heading(),
         inputs(c, main, implant, options),
-        claims_section(c),
+        claims_section(c, options),
         rmse_tables(c),
         sensitivity(c),
         failed_simulations(failures),
@@ -340,7 +340,8 @@ fn inputs(
     let _ = writeln!(
         o,
         "- contact: elastic foundation with the Fregly et al. 2008 UHMWPE law (arthro-contact), \
-         not the paper's elastic-plastic FE inlay; no friction"
+         not the paper's elastic-plastic FE inlay; {}",
+        friction_text(options.friction)
     );
     let _ = writeln!(
         o,
@@ -359,11 +360,12 @@ fn inputs(
     o
 }
 
-fn claims_section(c: &Computed) -> String {
+fn claims_section(c: &Computed, options: &super::StudyOptions) -> String {
     let (claims, j) = claims(c);
     let mut o = String::new();
     let _ = writeln!(o, "## Claims\n");
     let _ = writeln!(o, "{}\n", ClaimCounts::of(&claims).sentence());
+    let _ = writeln!(o, "{}\n", reasoning_claims(&claims, options.friction));
     o.push_str(
         &ClaimsTable {
             claim_heading: "claim (paper)",
@@ -490,13 +492,16 @@ fn differences(options: &super::StudyOptions) -> String {
         "- Data: synthetic CAMS-Knee-like trials (datasets-synthetic), not the CAMS-Knee \
          measurements, unless `--data` names real trials: absolute values differ; the truth \
          implant deviates from the analysis implant by modelled creep and wear and a load-frame \
-         misregistration, which is what makes DC's loads wrong here.\n\
-         - Model: elastic foundation (Fregly law, rigid femur, no friction) instead of the \
+         misregistration, which is what makes DC's loads wrong here, and its contact differs \
+         from the analysis model's as a knee's differs from an FE model (friction 0.04, a \
+         softer foundation on a compliant support: datasets-synthetic revision 3).\n\
+         - Model: elastic foundation (Fregly law, rigid femur, {}) instead of the \
          paper's FE model (elastic-plastic inlay, 0.04 friction), and a parametric look-alike of \
          the Innex FIXUC unless `--implant` gives the CAMS-Knee surfaces.\n\
          - Figure 2's grey bands are drawn for the kinematics only (1 mm, 1 deg, Taylor 2017); \
          papers.md gives no number for the telemetry error.\n\
          - Filter: the paper does not say which zero-lag reading it used; this run used `{}`.\n",
+        friction_text(options.friction),
         options.filter.name()
     );
     o
@@ -547,4 +552,47 @@ fn table(o: &mut String, t: &[[f64; 3]; 12]) {
             t[ci][2]
         );
     }
+}
+
+/// The report's words for the analysis model's friction (`--friction`).
+fn friction_text(mu: f64) -> String {
+    if mu > 0.0 {
+        format!(
+            "regularised Coulomb friction mu = {mu} (`--friction`; elastic slip {} mm)",
+            arthro::contact::DEFAULT_ELASTIC_SLIP_MM
+        )
+    } else {
+        "no friction".to_string()
+    }
+}
+
+/// Which claims test the paper's reasoning, and what they show in this run: LC's kinematic
+/// errors (claims 1, 2) and LC's extension-moment error (12) arise, in the paper, from the FE
+/// model's contact differing from the knee's; they test that only where the analysis model is
+/// not the process that made the data (datasets-synthetic revision 3: friction, a softer
+/// foundation on a compliant support).
+fn reasoning_claims(claims: &[Claim], mu: f64) -> String {
+    let word = |i: usize| {
+        claims.get(i).map_or("not computed".to_string(), |k| {
+            format!(
+                "direction {}, magnitude {} ({})",
+                k.direction.word(),
+                k.magnitude.word(),
+                k.ours
+            )
+        })
+    };
+    format!(
+        "Claims 1 and 2 (LC's kinematic errors) and 12 (the extension-moment error above 5 Nm, \
+         LC included) test the paper's reasoning, that a contact model which differs from the \
+         knee's misses the kinematics under load control and the extension moment in every \
+         scenario, only when the data come from contact mechanics other than the analysis \
+         model's (the synthetic truth of datasets-synthetic revision 3: friction 0.04, a softer \
+         foundation on a compliant support, with the wear patch and misregistration). Analysis \
+         model friction {}: claim 1 {}; claim 2 {}; claim 12 {}.",
+        friction_text(mu),
+        word(0),
+        word(1),
+        word(11)
+    )
 }
