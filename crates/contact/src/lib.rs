@@ -17,6 +17,9 @@
 //! - [`derivative`]: the 6x6 wrench derivative and the energy gradient with respect to the joint
 //!   coordinates ([`ContactModel::evaluate_with_derivative`]).
 //!
+//! The linear algebra of every result is nalgebra 0.35, re-exported as `arthro_contact::nalgebra`
+//! (and as `arthro::nalgebra` by the facade) so that the types always match.
+//!
 //! ```
 //! use arthro_contact::{ContactModel, FemoralSurface, FreglyLaw, InsertLayer, Thickness};
 //! use arthro_geometry::primitives::{plane_patch, sphere_cap};
@@ -56,10 +59,11 @@ pub mod law;
 pub mod layer;
 pub mod surface;
 
-/// The linear-algebra crate of the public API (results are `nalgebra` vectors and points).
-/// Shown as a link, not inlined: the `arthro` facade's manual carries nalgebra's pages once,
-/// under `arthro::nalgebra`.
-#[doc(no_inline)]
+/// The linear-algebra crate of the public API (results are `nalgebra` 0.35 vectors and points):
+/// `arthro_contact::nalgebra::Vector3` and so on. Hidden from the rendered manual only: the
+/// `arthro` facade inlines this crate's pages, and rustdoc would copy all of nalgebra's manual
+/// under `arthro::contact::nalgebra` beside the one under `arthro::nalgebra`.
+#[doc(hidden)]
 pub use nalgebra;
 
 pub use derivative::WrenchDerivative;
