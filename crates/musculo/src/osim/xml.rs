@@ -2,6 +2,7 @@
 //! what was not understood.
 
 use std::collections::BTreeMap;
+use std::marker::PhantomData;
 use std::path::Path;
 
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -23,26 +24,55 @@ const COSMETIC: &[&str] = &[
     "GeometrySet",
 ];
 
-/// The reading context: the file, the document and the notices collected so far.
+/// Where each line of a document starts, built once per document so that a node's line is a
+/// binary search (roxmltree's `Document::text_pos_at` counts the newlines from the start of the
+/// text on every call).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub(crate) struct LineIndex {
+    /// Byte offsets of the document's `\n` characters, ascending.
+    newlines: Vec<usize>,
+}
+
+impl LineIndex {
+    pub fn new(text: &str) -> Self {
+        let newlines = text
+            .bytes()
+            .enumerate()
+            .filter_map(|(i, b)| (b == b'\n').then_some(i))
+            .collect();
+        Self { newlines }
+    }
+
+    /// The 1-based line of byte offset `pos`, as roxmltree counts it (one more than the
+    /// newlines before `pos`).
+    pub fn line(&self, pos: usize) -> u32 {
+        let before = self.newlines.partition_point(|&n| n < pos);
+        u32::try_from(before).map_or(u32::MAX, |n| n.saturating_add(1))
+    }
+}
+
+/// The reading context: the file, its line index and the notices collected so far.
 pub(crate) struct Ctx<'a, 'input> {
     pub path: &'a Path,
-    pub doc: &'a Document<'input>,
+    lines: LineIndex,
     notices: BTreeMap<String, Notice>,
     pub warnings: Vec<Notice>,
+    input: PhantomData<&'input str>,
 }
 
 impl<'a, 'input> Ctx<'a, 'input> {
-    pub fn new(path: &'a Path, doc: &'a Document<'input>) -> Self {
+    pub fn new(path: &'a Path, doc: &Document<'input>) -> Self {
         Self {
             path,
-            doc,
+            lines: LineIndex::new(doc.input_text()),
             notices: BTreeMap::new(),
             warnings: Vec::new(),
+            input: PhantomData,
         }
     }
 
     pub fn line(&self, node: Node) -> u32 {
-        self.doc.text_pos_at(node.range().start).row
+        self.lines.line(node.range().start)
     }
 
     /// An error at `node`, naming its tag and `name` attribute.
@@ -272,6 +302,34 @@ pub(crate) fn read_function(ctx: &Ctx, f: Node) -> Result<Function> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn line_index_agrees_with_roxmltree() {
+        let text = "<a>\n<b/>\r\n\n  <c x=\"1\">\n</c>\n</a>";
+        let doc = Document::parse(text).unwrap();
+        let index = LineIndex::new(text);
+        for pos in 0..=text.len() + 3 {
+            assert_eq!(index.line(pos), doc.text_pos_at(pos).row, "offset {pos}");
+        }
+        assert_eq!(LineIndex::new("").line(0), 1);
+    }
+
+    #[test]
+    fn node_lines_of_lenhart2015_are_roxmltrees() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("data/lenhart2015/lenhart2015.osim");
+        let Ok(text) = std::fs::read_to_string(&path) else {
+            return;
+        };
+        let doc = Document::parse(&text).unwrap();
+        let ctx = Ctx::new(&path, &doc);
+        let nodes: Vec<Node> = doc.descendants().collect();
+        assert!(nodes.len() > 10_000);
+        // roxmltree's own count is linear in the offset: every 211th node and the last.
+        for node in nodes.iter().step_by(211).chain(nodes.last()) {
+            let pos = node.range().start;
+            assert_eq!(ctx.line(*node), doc.text_pos_at(pos).row, "offset {pos}");
+        }
+    }
 
     #[test]
     fn socket_paths_join_like_opensim() {
