@@ -123,3 +123,79 @@ fn id_writes_opensim_column_names_and_values() {
         );
     }
 }
+
+/// `tiny.osim` with a `WrapTorus` on the forearm and a `CoordinateCouplerConstraint` (elbow
+/// follows the shoulder) added, each on a line of its own; returns the text and their lines.
+fn tiny_with_unsupported_elements() -> (String, u64, u64) {
+    let tiny = std::fs::read_to_string(reference("tiny.osim")).unwrap();
+    let torus = "<WrapObjectSet><objects>\n<WrapTorus name=\"torus\"><inner_radius>0.01</inner_radius><outer_radius>0.05</outer_radius></WrapTorus>\n</objects></WrapObjectSet>";
+    let fore = tiny.find("<Body name=\"fore\">").unwrap();
+    let end = fore + tiny[fore..].find("</Body>").unwrap();
+    let mut text = format!("{}{torus}{}", &tiny[..end], &tiny[end..]);
+    let coupler = "<ConstraintSet><objects>\n<CoordinateCouplerConstraint name=\"couple\"><independent_coordinate_names>sh</independent_coordinate_names><dependent_coordinate_name>elbow</dependent_coordinate_name><coupled_coordinates_function><LinearFunction name=\"f\"><coefficients>0.5 0</coefficients></LinearFunction></coupled_coordinates_function></CoordinateCouplerConstraint>\n</objects></ConstraintSet>\n";
+    let model_end = text.find("</Model>").unwrap();
+    text.insert_str(model_end, coupler);
+    let line_of = |needle: &str| text[..text.find(needle).unwrap()].lines().count() as u64 + 1;
+    let (t, c) = (
+        line_of("<WrapTorus"),
+        line_of("<CoordinateCouplerConstraint"),
+    );
+    (text, t, c)
+}
+
+#[test]
+fn info_lists_wrap_torus_and_coordinate_coupler_as_not_understood() {
+    let (text, torus_line, coupler_line) = tiny_with_unsupported_elements();
+    let dir = tempfile::tempdir().unwrap();
+    let model = dir.path().join("tiny_unsupported.osim");
+    std::fs::write(&model, text).unwrap();
+
+    let out = arthro()
+        .args(["model", "info", "--json", "--model"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let listed = v["not_understood"].as_array().unwrap();
+    let find = |element: &str| {
+        listed
+            .iter()
+            .find(|n| n["element"] == element)
+            .unwrap_or_else(|| panic!("{element} is not listed: {listed:?}"))
+    };
+    let torus = find("WrapTorus");
+    assert_eq!(torus["line"].as_u64(), Some(torus_line));
+    assert!(torus["message"].as_str().unwrap().contains("never wrap"));
+    let coupler = find("ConstraintSet/CoordinateCouplerConstraint");
+    assert_eq!(coupler["line"].as_u64(), Some(coupler_line));
+    assert!(
+        coupler["message"]
+            .as_str()
+            .unwrap()
+            .contains("not modelled")
+    );
+
+    let out = arthro()
+        .args(["model", "info", "--model"])
+        .arg(&model)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    let section = &text[text.find("not understood:").expect("the section")..];
+    assert!(
+        section.contains(&format!("line {torus_line}: WrapTorus (x1)")),
+        "{section}"
+    );
+    assert!(
+        section.contains(&format!(
+            "line {coupler_line}: ConstraintSet/CoordinateCouplerConstraint (x1)"
+        )),
+        "{section}"
+    );
+}
