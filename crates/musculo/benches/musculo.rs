@@ -13,8 +13,8 @@ use arthro_musculo::contact::ArticularContactModel;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::CoordinateTrajectory;
-use arthro_musculo::path::length_and_moment_arms;
-use arthro_musculo::{Kinematics, OpenSimWrapping, read_model};
+use arthro_musculo::path::{PathPass, length_and_moment_arms};
+use arthro_musculo::{Kinematics, OpenSimWrapping, Straight, read_model};
 use criterion::{Criterion, criterion_group, criterion_main};
 
 /// lenhart2015 from the project copy (`data/lenhart2015/`), else the shared data set.
@@ -54,6 +54,18 @@ fn bench_paths(c: &mut Criterion) {
     c.bench_function("120 path lengths + 6 knee moment arms", |b| {
         b.iter(|| {
             let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+            let mut pass = PathPass::new(&kin, &knee);
+            let mut total = 0.0;
+            for p in &model.paths {
+                let (eval, arms) = pass.length_and_moment_arms(p, &OpenSimWrapping);
+                total += eval.length + arms[0];
+            }
+            total
+        })
+    });
+    c.bench_function("120 paths one by one (length_and_moment_arms)", |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
             let mut total = 0.0;
             for p in &model.paths {
                 let (eval, arms) = length_and_moment_arms(&kin, p, &knee, &OpenSimWrapping);
@@ -62,6 +74,21 @@ fn bench_paths(c: &mut Criterion) {
             total
         })
     });
+    c.bench_function(
+        "120 path lengths + 6 knee moment arms, straight segments",
+        |b| {
+            b.iter(|| {
+                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+                let mut pass = PathPass::new(&kin, &knee);
+                let mut total = 0.0;
+                for p in &model.paths {
+                    let (eval, arms) = pass.length_and_moment_arms(p, &Straight);
+                    total += eval.length + arms[0];
+                }
+                total
+            })
+        },
+    );
     let dir = path.parent().expect("a folder").join("motion_data");
     let traj =
         CoordinateTrajectory::read(&model, dir.join("overground_17_ik.mot")).expect("IK reads");

@@ -353,6 +353,7 @@ pub fn passive_generalized_forces(kin: &Kinematics, q_dot: &[f64]) -> Result<Vec
     let q = kin.coordinates();
     let mut tau = vec![0.0; model.coordinates.len()];
     let all: Vec<usize> = (0..tau.len()).collect();
+    let mut pass = crate::path::PathPass::new(kin, &all);
     for lig in model.ligaments.iter().filter(|l| l.applies_force) {
         let law =
             arthro_scenarios::BlankevoortLaw::new(lig.linear_stiffness, lig.transition_strain)
@@ -364,16 +365,12 @@ pub fn passive_generalized_forces(kin: &Kinematics, q_dot: &[f64]) -> Result<Vec
                 lig.name, lig.slack_length
             )));
         }
-        let (eval, arms) = crate::path::length_and_moment_arms(
-            kin,
-            &model.paths[lig.path],
-            &all,
-            &crate::path::OpenSimWrapping,
-        );
+        let (eval, arms) =
+            pass.length_and_moment_arms(&model.paths[lig.path], &crate::path::OpenSimWrapping);
         let speed: f64 = -arms.iter().zip(q_dot).map(|(a, v)| a * v).sum::<f64>();
         let strain = (eval.length - lig.slack_length) / lig.slack_length;
         let force = law.total_force(strain, speed / lig.slack_length);
-        for (t, a) in tau.iter_mut().zip(&arms) {
+        for (t, a) in tau.iter_mut().zip(arms) {
             *t += force * a;
         }
     }

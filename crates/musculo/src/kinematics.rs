@@ -215,6 +215,27 @@ impl<'m> Kinematics<'m> {
             .sum()
     }
 
+    /// The motion of body `b` per unit rate of coordinate `c`, in ground: the angular velocity
+    /// `omega` (rad per unit) and the velocity `v0` of the body-fixed point at the ground origin
+    /// (m per unit), so that a ground point `p` fixed to the body moves by `omega x p + v0`
+    /// ([`point_velocity_column`](Self::point_velocity_column) to rounding); zero for a
+    /// coordinate that does not move the body. Computed once, it turns every point of the body
+    /// into one cross product per coordinate.
+    pub fn body_velocity_column(&self, b: usize, c: usize) -> (Vector3<f64>, Vector3<f64>) {
+        let j = self.model.coordinates[c].joint;
+        let (mut omega, mut v0) = (Vector3::zeros(), Vector3::zeros());
+        if self.chains[b].contains(&j) {
+            for col in self.joint_columns[j]
+                .iter()
+                .filter(|col| col.coordinate == c)
+            {
+                omega += col.omega;
+                v0 += col.velocity - col.omega.cross(&self.joint_origin[j]);
+            }
+        }
+        (omega, v0)
+    }
+
     /// The Jacobian `d p / d q` (3 x coordinates) of a point given in frame `f` (m).
     pub fn point_jacobian(&self, f: usize, location: &Vector3<f64>) -> Matrix3xX<f64> {
         let b = self.model.frames[f].body;

@@ -51,7 +51,9 @@ pub mod path;
 pub mod wrap;
 
 pub use kinematics::Kinematics;
-pub use path::{OpenSimWrapping, PathEval, Straight, WrapContact, WrapSolver};
+pub use path::{
+    OpenSimWrapping, PathEval, PathLength, PathPass, Straight, WrapContact, WrapSolver,
+};
 
 /// Compiles (and, where it needs no files, runs) the README's example as a doc test.
 #[cfg(doctest)]

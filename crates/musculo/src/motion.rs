@@ -13,7 +13,7 @@ use arthro_data::{StorageFormat, StorageHeader, Trial, read_storage};
 use crate::error::{MusculoError, Result};
 use crate::kinematics::Kinematics;
 use crate::model::{Model, MotionType};
-use crate::path::{WrapSolver, length_and_moment_arms};
+use crate::path::{PathPass, WrapSolver};
 
 /// Coordinate values over time, SI (radians, metres).
 #[derive(Debug, Clone, PartialEq)]
@@ -115,13 +115,14 @@ pub fn path_tables(
     let mut skipped = 0;
     for q in &traj.frames {
         let kin = Kinematics::new(model, q)?;
+        let mut pass = PathPass::new(&kin, &coords);
         let mut any_skipped = false;
         for (p, path) in model.paths.iter().enumerate() {
-            let (eval, a) = length_and_moment_arms(&kin, path, &coords, wraps);
+            let (eval, a) = pass.length_and_moment_arms(path, wraps);
             any_skipped |= eval.wraps_skipped;
             lengths[p].push(eval.length);
             if let Some(m) = muscle_paths.iter().position(|&mp| mp == p) {
-                for (k, v) in a.into_iter().enumerate() {
+                for (k, &v) in a.iter().enumerate() {
                     arms[k][m].push(v);
                 }
             }

@@ -150,10 +150,21 @@ pub struct PathEval {
     pub wraps_skipped: bool,
 }
 
-fn active_points(kin: &Kinematics, path: &GeometryPath) -> Vec<PointState> {
+/// A path's length at one pose, as [`PathEval`] without the points (nothing allocated).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PathLength {
+    /// Length, m.
+    pub length: f64,
+    /// How many wraps were active.
+    pub active_wraps: usize,
+    /// Whether the path has wraps that were not evaluated (the solver was [`Straight`]).
+    pub wraps_skipped: bool,
+}
+
+fn active_points(kin: &Kinematics, path: &GeometryPath, out: &mut Vec<PointState>) {
     let model = kin.model();
     let q = kin.coordinates();
-    let mut out = Vec::with_capacity(path.points.len() + 2 * path.wraps.len());
+    out.clear();
     for (k, p) in path.points.iter().enumerate() {
         let frame = &model.frames[p.frame];
         let pose = kin.frame_pose(p.frame);
@@ -187,20 +198,22 @@ fn active_points(kin: &Kinematics, path: &GeometryPath) -> Vec<PointState> {
             wrap: None,
         });
     }
-    out
 }
 
-/// The current path: active points with the tangent points of the active wraps inserted, and
-/// the surface length of each wrap (indexed like `path.wraps`).
+/// The current path into `pts`: active points with the tangent points of the active wraps
+/// inserted, and the surface length of each wrap into `surface` (indexed like `path.wraps`).
 fn current_path(
     kin: &Kinematics,
     path: &GeometryPath,
     wraps: &dyn WrapSolver,
-) -> (Vec<PointState>, Vec<f64>) {
-    let mut pts = active_points(kin, path);
-    let mut surface = vec![0.0; path.wraps.len()];
+    pts: &mut Vec<PointState>,
+    surface: &mut Vec<f64>,
+) {
+    active_points(kin, path, pts);
+    surface.clear();
+    surface.resize(path.wraps.len(), 0.0);
     if !wraps.evaluates_wraps() {
-        return (pts, surface);
+        return;
     }
     let model = kin.model();
     let n_defined = path.points.len();
@@ -263,7 +276,6 @@ fn current_path(
             surface[k] = c.arc_length;
         }
     }
-    (pts, surface)
 }
 
 fn summarize(
@@ -271,7 +283,7 @@ fn summarize(
     pts: &[PointState],
     surface: &[f64],
     wraps: &dyn WrapSolver,
-) -> PathEval {
+) -> PathLength {
     let mut length = 0.0;
     let mut active = 0;
     for seg in pts.windows(2) {
@@ -283,47 +295,195 @@ fn summarize(
             _ => length += (seg[1].position - seg[0].position).norm(),
         }
     }
-    PathEval {
+    PathLength {
         length,
-        points: pts.iter().map(|p| p.position).collect(),
         active_wraps: active,
         wraps_skipped: !path.wraps.is_empty() && !wraps.evaluates_wraps(),
     }
 }
 
+fn with_points(length: PathLength, pts: &[PointState]) -> PathEval {
+    PathEval {
+        length: length.length,
+        points: pts.iter().map(|p| p.position).collect(),
+        active_wraps: length.active_wraps,
+        wraps_skipped: length.wraps_skipped,
+    }
+}
+
+/// Lengths and moment arms of any number of paths at one pose, about a fixed list of
+/// coordinates: the pose's work shared between the paths. Each body's motion per unit rate of
+/// each coordinate ([`Kinematics::body_velocity_column`]) is computed once, the first time a
+/// path point on that body needs it; the current path and the moment arms live in buffers
+/// reused from path to path. [`length_and_moment_arms`] is one path through a fresh pass.
+///
+/// ```
+/// # use arthro_musculo::{Kinematics, OpenSimWrapping, parse_model, path::PathPass};
+/// # let osim = r#"<OpenSimDocument Version="40000"><Model name="arm">
+/// #   <BodySet><objects>
+/// #     <Body name="forearm"><mass>1</mass><mass_center>0 -0.2 0</mass_center>
+/// #       <inertia>0.01 0.001 0.01 0 0 0</inertia></Body>
+/// #   </objects></BodySet>
+/// #   <JointSet><objects>
+/// #     <PinJoint name="elbow">
+/// #       <socket_parent_frame>/ground</socket_parent_frame>
+/// #       <socket_child_frame>/bodyset/forearm</socket_child_frame>
+/// #       <coordinates><Coordinate name="flex"><range>0 2.5</range></Coordinate></coordinates>
+/// #     </PinJoint>
+/// #   </objects></JointSet>
+/// #   <ForceSet><objects>
+/// #     <Blankevoort1991Ligament name="band">
+/// #       <GeometryPath name="path"><PathPointSet><objects>
+/// #         <PathPoint name="a"><socket_parent_frame>/ground</socket_parent_frame>
+/// #           <location>0.05 0 0</location></PathPoint>
+/// #         <PathPoint name="b"><socket_parent_frame>/bodyset/forearm</socket_parent_frame>
+/// #           <location>0 -0.1 0</location></PathPoint>
+/// #       </objects></PathPointSet></GeometryPath>
+/// #       <linear_stiffness>1000</linear_stiffness><slack_length>0.1</slack_length>
+/// #     </Blankevoort1991Ligament>
+/// #   </objects></ForceSet>
+/// # </Model></OpenSimDocument>"#;
+/// let model = parse_model(osim, std::path::Path::new("arm.osim"))?;
+/// let kin = Kinematics::new(&model, &[0.0])?;
+/// let mut pass = PathPass::new(&kin, &[0]);
+/// for path in &model.paths {
+///     let (length, arms) = pass.length_and_moment_arms(path, &OpenSimWrapping);
+///     // From (0.05, 0) to (0, -0.1) turning about z: L = sqrt(0.05^2 + 0.1^2), -dL/dq = 0.005 / L.
+///     let l = (0.05f64.powi(2) + 0.1f64.powi(2)).sqrt();
+///     assert!((length.length - l).abs() < 1e-15);
+///     assert!((arms[0] - 0.005 / l).abs() < 1e-15);
+/// }
+/// # Ok::<(), arthro_musculo::MusculoError>(())
+/// ```
+#[derive(Debug, Clone)]
+pub struct PathPass<'k, 'm> {
+    kin: &'k Kinematics<'m>,
+    coordinates: Vec<usize>,
+    /// Per body: whether its columns are in `columns` yet.
+    ready: Vec<bool>,
+    /// Per body, per coordinate of `coordinates`: `(omega, v0)`.
+    columns: Vec<(Vector3<f64>, Vector3<f64>)>,
+    points: Vec<PointState>,
+    surface: Vec<f64>,
+    arms: Vec<f64>,
+}
+
+impl<'k, 'm> PathPass<'k, 'm> {
+    /// A pass at the pose of `kin` for moment arms about `coordinates` (indices into
+    /// [`Model::coordinates`](crate::Model::coordinates); empty for lengths alone).
+    pub fn new(kin: &'k Kinematics<'m>, coordinates: &[usize]) -> Self {
+        let nb = kin.model().bodies.len();
+        Self {
+            kin,
+            coordinates: coordinates.to_vec(),
+            ready: vec![false; nb],
+            columns: vec![(Vector3::zeros(), Vector3::zeros()); nb * coordinates.len()],
+            points: Vec::new(),
+            surface: Vec::new(),
+            arms: vec![0.0; coordinates.len()],
+        }
+    }
+
+    /// The coordinates the moment arms are about.
+    pub fn coordinates(&self) -> &[usize] {
+        &self.coordinates
+    }
+
+    /// Length of `path` (wraps applied by `wraps`) and its moment arms `-dL/dq_c` about each
+    /// of [`coordinates`](Self::coordinates) (m, or dimensionless for translational
+    /// coordinates), as [`length_and_moment_arms`] computes them.
+    pub fn length_and_moment_arms(
+        &mut self,
+        path: &GeometryPath,
+        wraps: &dyn WrapSolver,
+    ) -> (PathLength, &[f64]) {
+        let length = self.run(path, wraps);
+        (length, &self.arms)
+    }
+
+    /// Length of `path` alone (wraps applied by `wraps`).
+    pub fn length(&mut self, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathLength {
+        current_path(self.kin, path, wraps, &mut self.points, &mut self.surface);
+        summarize(path, &self.points, &self.surface, wraps)
+    }
+
+    fn body_columns(&mut self, b: usize) {
+        if self.ready[b] {
+            return;
+        }
+        let n = self.coordinates.len();
+        for (k, &c) in self.coordinates.iter().enumerate() {
+            self.columns[b * n + k] = self.kin.body_velocity_column(b, c);
+        }
+        self.ready[b] = true;
+    }
+
+    /// The current path into `points`, the moment arms into `arms`.
+    fn run(&mut self, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathLength {
+        current_path(self.kin, path, wraps, &mut self.points, &mut self.surface);
+        let n = self.coordinates.len();
+        self.arms.iter_mut().for_each(|a| *a = 0.0);
+        if n > 0 {
+            for i in 0..self.points.len() {
+                self.body_columns(self.points[i].body);
+            }
+        }
+        for s in 0..self.points.len().saturating_sub(1) {
+            let (a, b) = (&self.points[s], &self.points[s + 1]);
+            if a.wrap.is_some() && a.wrap == b.wrap {
+                continue;
+            }
+            // Two points fixed to one body keep their distance.
+            if n == 0 || (a.body == b.body && a.own.is_empty() && b.own.is_empty()) {
+                continue;
+            }
+            let d = b.position - a.position;
+            let len = d.norm();
+            if len == 0.0 {
+                continue;
+            }
+            let u = d / len;
+            for (k, &c) in self.coordinates.iter().enumerate() {
+                let (wa, va) = self.columns[a.body * n + k];
+                let (wb, vb) = self.columns[b.body * n + k];
+                let mut dv = wb.cross(&b.position) + vb - wa.cross(&a.position) - va;
+                for (cc, v) in &b.own {
+                    if *cc == c {
+                        dv += v;
+                    }
+                }
+                for (cc, v) in &a.own {
+                    if *cc == c {
+                        dv -= v;
+                    }
+                }
+                self.arms[k] -= u.dot(&dv);
+            }
+        }
+        summarize(path, &self.points, &self.surface, wraps)
+    }
+}
+
 /// Length of `path` at the pose of `kin`, wraps applied by `wraps`.
 pub fn evaluate(kin: &Kinematics, path: &GeometryPath, wraps: &dyn WrapSolver) -> PathEval {
-    let (pts, surface) = current_path(kin, path, wraps);
-    summarize(path, &pts, &surface, wraps)
+    let mut pass = PathPass::new(kin, &[]);
+    let length = pass.length(path, wraps);
+    with_points(length, &pass.points)
 }
 
 /// Length and moment arms `-dL/dq_c` (m, or dimensionless for translational coordinates) of
 /// `path` about each coordinate in `coordinates`: the straight parts' unit vectors against the
-/// motion of their end points, tangent points moving with the wrap object's body.
+/// motion of their end points, tangent points moving with the wrap object's body. For many
+/// paths at one pose, a [`PathPass`] shares the work.
 pub fn length_and_moment_arms(
     kin: &Kinematics,
     path: &GeometryPath,
     coordinates: &[usize],
     wraps: &dyn WrapSolver,
 ) -> (PathEval, Vec<f64>) {
-    let (pts, surface) = current_path(kin, path, wraps);
-    let mut arms = vec![0.0; coordinates.len()];
-    for w in pts.windows(2) {
-        if w[0].wrap.is_some() && w[0].wrap == w[1].wrap {
-            continue;
-        }
-        let d = w[1].position - w[0].position;
-        let n = d.norm();
-        if n == 0.0 {
-            continue;
-        }
-        let u = d / n;
-        for (k, &c) in coordinates.iter().enumerate() {
-            let dv = point_column(kin, &w[1], c) - point_column(kin, &w[0], c);
-            arms[k] -= u.dot(&dv);
-        }
-    }
-    (summarize(path, &pts, &surface, wraps), arms)
+    let mut pass = PathPass::new(kin, coordinates);
+    let length = pass.run(path, wraps);
+    (with_points(length, &pass.points), pass.arms)
 }
 
 /// Lengthening speed `dL/dt = sum_c dL/dq_c q_dot_c` (m/s).
@@ -336,14 +496,4 @@ pub fn lengthening_speed(
     let all: Vec<usize> = (0..q_dot.len()).collect();
     let (_, arms) = length_and_moment_arms(kin, path, &all, wraps);
     -arms.iter().zip(q_dot).map(|(a, v)| a * v).sum::<f64>()
-}
-
-fn point_column(kin: &Kinematics, p: &PointState, c: usize) -> Vector3<f64> {
-    let mut v = kin.point_velocity_column(p.body, &p.position, c);
-    for (cc, d) in &p.own {
-        if *cc == c {
-            v += d;
-        }
-    }
-    v
 }

@@ -203,3 +203,40 @@ fn lenhart_moment_arms_jacobians_and_body_motion_match_differences() {
         check_body_motion(&model, &q, &v[..n], &v[n..]);
     }
 }
+
+/// One `PathPass` over all of lenhart2015's paths (its body columns computed once and reused)
+/// gives the numbers of a fresh evaluation per path, with OpenSim's wrapping; a body's velocity
+/// column moves its points as `point_velocity_column` does.
+#[test]
+fn a_shared_path_pass_equals_paths_one_by_one() {
+    use arthro_musculo::OpenSimWrapping;
+    use arthro_musculo::path::PathPass;
+    let Some(model) = lenhart() else { return };
+    let knee: Vec<usize> = ["knee_flex_r", "knee_add_r", "hip_flex_r", "pelvis_tx"]
+        .iter()
+        .map(|n| model.coordinate_index(n).unwrap())
+        .collect();
+    for s in [0.1, 0.45, 0.8] {
+        let q = pose(&model, &[s, 1.0 - s, 0.5 * s + 0.2]);
+        let kin = Kinematics::new(&model, &q).unwrap();
+        let mut pass = PathPass::new(&kin, &knee);
+        let mut active = 0;
+        for path in &model.paths {
+            let (eval, arms) = length_and_moment_arms(&kin, path, &knee, &OpenSimWrapping);
+            let (shared, shared_arms) = pass.length_and_moment_arms(path, &OpenSimWrapping);
+            assert_eq!(shared.length, eval.length, "{}", path.owner);
+            assert_eq!(shared.active_wraps, eval.active_wraps);
+            assert_eq!(shared_arms, &arms[..], "{}", path.owner);
+            active += eval.active_wraps;
+        }
+        assert!(active > 5, "{active} wraps active");
+        for b in 0..model.bodies.len() {
+            let p = kin.body_pose(b) * nalgebra::Point3::new(0.03, -0.2, 0.01);
+            for &c in &knee {
+                let (omega, v0) = kin.body_velocity_column(b, c);
+                let v = kin.point_velocity_column(b, &p.coords, c);
+                assert!((omega.cross(&p.coords) + v0 - v).norm() <= 1e-14 * (1.0 + v.norm()));
+            }
+        }
+    }
+}
