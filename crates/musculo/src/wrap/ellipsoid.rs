@@ -299,7 +299,60 @@ const FAN_MAX_DEPTH: u32 = 12;
 /// `None` where OpenSim's closest point fails.
 fn fan_direction(a: &V3, r1: &V3, r1r2: &V3, x: f64) -> Option<V3> {
     let sample = r1 + (x / NUM_FAN_SAMPLES as f64) * r1r2;
-    closest_point_polished(a, &sample, None, true).map(|c| unit(&(c - sample)))
+    if sample.iter().any(|v| v.abs() <= ROUNDOFF_ERROR) {
+        // OpenSim's special case: the closest point in the coordinate plane's section.
+        return closest_point_polished(a, &sample, None, true).map(|c| unit(&(c - sample)));
+    }
+    let a2 = a.component_mul(a);
+    let au = a.component_mul(&sample);
+    let t = lagrange_parameter(&a2, &au)?;
+    let c = a2.component_mul(&sample).component_div(&a2.add_scalar(t));
+    Some(unit(&(c - sample)))
+}
+
+/// The Lagrange parameter `t` of the point of the ellipsoid (squared semi-axes `a2`) closest to
+/// `p`, given `au = a .* p` with no zero component: the root beyond the poles of
+/// `phi(t) = 1 / |w(t)| - 1`, `w_k = a_k p_k / (t + a_k^2)`, to rounding (what
+/// [`polish_parameter`] polishes, found directly). `phi` increases there and is nearly linear
+/// (exactly so for a sphere); the root is bracketed by `max_k (|a_k p_k| - a_k^2)` and
+/// `|a .* p| - min_k a_k^2`, and a Newton step that would leave the bracket is replaced by
+/// bisection. `None` if it has not converged in 100 steps.
+///
+/// The stop after a step below 1e-9 (relative) leaves `t` off by about the square of it.
+fn lagrange_parameter(a2: &V3, au: &V3) -> Option<f64> {
+    let mut lo = (0..3)
+        .map(|k| au[k].abs() - a2[k])
+        .fold(f64::NEG_INFINITY, f64::max);
+    let mut hi = au.norm() - a2.min();
+    let mut t = lo;
+    for _ in 0..100 {
+        let d = a2.add_scalar(t);
+        let w = au.component_div(&d);
+        let w2 = w.component_mul(&w);
+        let s = w2.sum();
+        let phi = 1.0 / s.sqrt() - 1.0;
+        if phi.abs() <= 4.0 * f64::EPSILON {
+            return Some(t);
+        }
+        if phi < 0.0 {
+            lo = t;
+        } else {
+            hi = t;
+        }
+        let slope = w2.component_div(&d).sum() / (s * s.sqrt());
+        let step = -phi / slope;
+        // Newton's method converges quadratically here: after a step this small the next
+        // would be below rounding.
+        if step.abs() <= 1e-9 * (t.abs() + a2.min()) {
+            return Some(t + step);
+        }
+        t = if t + step > lo && t + step < hi {
+            t + step
+        } else {
+            0.5 * (lo + hi)
+        };
+    }
+    None
 }
 
 /// `integral_lo^hi g(x) dx` of [`fan_direction`] by adaptive Gauss-Kronrod 7-15.
@@ -754,12 +807,13 @@ mod tests {
     }
 
     /// Chords between random points of random ellipsoids (scaled as OpenSim scales them), half
-    /// of them across the jump of the fan: the fan's direction from [`fan_sum`] against the
-    /// sum of the same (polished) closest points sample by sample, to 1e-7 (the tolerances of
-    /// the integration and of its end corrections; worst 5e-9); and against OpenSim's samples
-    /// to 1e-9 in most cases. Where they differ more (worst 6e-4), OpenSim's closest points are
+    /// of them across the jump of the fan: the closest points of [`lagrange_parameter`] lie on
+    /// the surface along its normal from the sample (to rounding); the fan's direction from
+    /// [`fan_sum`] is that of the same closest points summed sample by sample to 1e-7 (the
+    /// tolerances of the integration and of its end corrections; worst 5e-9), and OpenSim's to
+    /// 1e-9 in most cases. Where they differ more (worst 3e-3), OpenSim's closest points are
     /// the ones in error: its `|f| < 1e-9` stops up to 0.1 (scaled) off the surface near the
-    /// medial surface, where the polished points are on it to 1e-13.
+    /// medial surface.
     #[test]
     fn fan_sum_matches_the_sample_by_sample_fan() {
         let mut state = 0x2545_f491_4f6c_dd1d_u64;
@@ -795,6 +849,22 @@ mod tests {
             let mut polished = V3::zeros();
             for i in 1..NUM_FAN_SAMPLES - 1 {
                 polished += fan_direction(&a, &r1, &r1r2, i as f64).unwrap();
+            }
+            let a2 = a.component_mul(&a);
+            for x in [0.5, 37.0, 150.25, 297.5] {
+                let p = r1 + (x / NUM_FAN_SAMPLES as f64) * r1r2;
+                let t = lagrange_parameter(&a2, &a.component_mul(&p)).unwrap();
+                let c = a2.component_mul(&p).component_div(&a2.add_scalar(t));
+                let level = c.component_div(&a).norm_squared() - 1.0;
+                assert!(
+                    level.abs() < 1e-13,
+                    "case {case}: {level:e} off the surface"
+                );
+                let normal = unit(&c.component_div(&a2));
+                assert!(
+                    (unit(&(c - p)) - normal).norm() < 1e-9,
+                    "case {case}: not normal"
+                );
             }
             let diff = (unit(&fast) - unit(&polished)).norm();
             worst = worst.max(diff);
