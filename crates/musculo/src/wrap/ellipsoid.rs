@@ -715,11 +715,11 @@ fn polish_parameter(a2: &V3, au: &V3, mut t: f64) -> f64 {
     let (mut value, mut slope) = phi(t);
     for _ in 0..4 {
         let next = t - value / slope;
-        if !(next + a2.min() > 0.0) {
+        if next.is_nan() || next + a2.min() <= 0.0 {
             break;
         }
         let (v, s) = phi(next);
-        if !(v.abs() < value.abs()) {
+        if v.is_nan() || v.abs() >= value.abs() {
             break;
         }
         (t, value, slope) = (next, v, s);
