@@ -223,8 +223,7 @@ fn sphere_matches_opensim_within_1e_6_m() {
 }
 
 /// The issue allows 1e-4 m for the ellipsoid (an iterative method); this code follows OpenSim's
-/// iterations step by step except for the fan's sum (integrated from polished closest points,
-/// see `arthro_musculo::wrap`), and agrees to 2.1e-7 m, so the test holds it to 1e-6 m as well.
+/// iterations step by step and agrees to rounding, so the test holds it to 1e-6 m as well.
 #[test]
 fn ellipsoid_matches_opensim_within_1e_6_m() {
     let cases = read_cases("ellipsoid");

@@ -223,8 +223,14 @@ impl WrapEllipsoid {
             // Fan technique: average the directions from chord samples to their closest surface
             // points.
             let mid = r1 + 0.5 * r1r2; // OpenSim's `sv`
-            let v_sum =
-                fan_sum(a, r1, &r1r2).unwrap_or_else(|| fan_sum_direct(a, r1, &r1r2, axial_c1[0]));
+            // OpenSim reuses one output slot; a failed closest point keeps what it held.
+            let mut sample_c1 = axial_c1[0];
+            let mut v_sum = V3::zeros();
+            for i in 1..NUM_FAN_SAMPLES - 1 {
+                let sample = r1 + (i as f64 / NUM_FAN_SAMPLES as f64) * r1r2;
+                sample_c1 = closest_point(a, &sample, None).unwrap_or(sample_c1);
+                v_sum += unit(&(sample_c1 - sample));
+            }
             let fan_point = mid + unit(&v_sum);
             if mu[best] <= MU_BLEND_MIN {
                 c1 = closest_point(a, &fan_point, None).unwrap_or(c1);
@@ -242,232 +248,6 @@ impl WrapEllipsoid {
             fan_weight,
             axial_inside,
         }
-    }
-}
-
-/// OpenSim's fan, sample by sample: the sum over the chord samples `r1 + i / 300 (r2 - r1)`,
-/// `i = 1..=298`, of the unit vectors to their closest surface points. OpenSim reuses one
-/// output slot, so a sample whose closest point fails takes the previous sample's point
-/// (`fallback` before the first).
-fn fan_sum_direct(a: &V3, r1: &V3, r1r2: &V3, fallback: V3) -> V3 {
-    let mut sample_c1 = fallback;
-    let mut v_sum = V3::zeros();
-    for i in 1..NUM_FAN_SAMPLES - 1 {
-        let sample = r1 + (i as f64 / NUM_FAN_SAMPLES as f64) * r1r2;
-        sample_c1 = closest_point(a, &sample, None).unwrap_or(sample_c1);
-        v_sum += unit(&(sample_c1 - sample));
-    }
-    v_sum
-}
-
-/// Gauss-Kronrod 7-15 nodes on `[-1, 1]` (the non-negative half, QUADPACK's `qk15`).
-const GK15_NODES: [f64; 8] = [
-    0.991_455_371_120_812_6,
-    0.949_107_912_342_758_5,
-    0.864_864_423_359_769_1,
-    0.741_531_185_599_394_4,
-    0.586_087_235_467_691_1,
-    0.405_845_151_377_397_2,
-    0.207_784_955_007_898_5,
-    0.0,
-];
-/// Kronrod weights of [`GK15_NODES`].
-const GK15_WEIGHTS: [f64; 8] = [
-    0.022_935_322_010_529_22,
-    0.063_092_092_629_978_55,
-    0.104_790_010_322_250_2,
-    0.140_653_259_715_525_9,
-    0.169_004_726_639_267_9,
-    0.190_350_578_064_785_4,
-    0.204_432_940_075_298_9,
-    0.209_482_141_084_727_8,
-];
-/// Gauss weights of the 7-point rule on the odd-indexed [`GK15_NODES`] (1, 3, 5, 7).
-const G7_WEIGHTS: [f64; 4] = [
-    0.129_484_966_168_869_7,
-    0.279_705_391_489_276_7,
-    0.381_830_050_505_118_9,
-    0.417_959_183_673_469_4,
-];
-/// Allowed integration error of the fan sum per unit of sample index (the summands are unit
-/// vectors): 298 samples then carry at most 3e-8 of error in a sum of length up to 298.
-const FAN_TOLERANCE: f64 = 1e-7;
-/// Deepest bisection of the adaptive integration.
-const FAN_MAX_DEPTH: u32 = 12;
-
-/// The unit vector from the chord sample at (real) index `x` to its closest surface point, or
-/// `None` where OpenSim's closest point fails.
-fn fan_direction(a: &V3, r1: &V3, r1r2: &V3, x: f64) -> Option<V3> {
-    let sample = r1 + (x / NUM_FAN_SAMPLES as f64) * r1r2;
-    if sample.iter().any(|v| v.abs() <= ROUNDOFF_ERROR) {
-        // OpenSim's special case: the closest point in the coordinate plane's section.
-        return closest_point_polished(a, &sample, None, true).map(|c| unit(&(c - sample)));
-    }
-    let a2 = a.component_mul(a);
-    let au = a.component_mul(&sample);
-    let t = lagrange_parameter(&a2, &au)?;
-    let c = a2.component_mul(&sample).component_div(&a2.add_scalar(t));
-    Some(unit(&(c - sample)))
-}
-
-/// The Lagrange parameter `t` of the point of the ellipsoid (squared semi-axes `a2`) closest to
-/// `p`, given `au = a .* p` with no zero component: the root beyond the poles of
-/// `phi(t) = 1 / |w(t)| - 1`, `w_k = a_k p_k / (t + a_k^2)`, to rounding (what
-/// [`polish_parameter`] polishes, found directly). `phi` increases there and is nearly linear
-/// (exactly so for a sphere); the root is bracketed by `max_k (|a_k p_k| - a_k^2)` and
-/// `|a .* p| - min_k a_k^2`, and a Newton step that would leave the bracket is replaced by
-/// bisection. `None` if it has not converged in 100 steps.
-///
-/// The stop after a step below 1e-9 (relative) leaves `t` off by about the square of it.
-fn lagrange_parameter(a2: &V3, au: &V3) -> Option<f64> {
-    let mut lo = (0..3)
-        .map(|k| au[k].abs() - a2[k])
-        .fold(f64::NEG_INFINITY, f64::max);
-    let mut hi = au.norm() - a2.min();
-    let mut t = lo;
-    for _ in 0..100 {
-        let d = a2.add_scalar(t);
-        let w = au.component_div(&d);
-        let w2 = w.component_mul(&w);
-        let s = w2.sum();
-        let phi = 1.0 / s.sqrt() - 1.0;
-        if phi.abs() <= 4.0 * f64::EPSILON {
-            return Some(t);
-        }
-        if phi < 0.0 {
-            lo = t;
-        } else {
-            hi = t;
-        }
-        let slope = w2.component_div(&d).sum() / (s * s.sqrt());
-        let step = -phi / slope;
-        // Newton's method converges quadratically here: after a step this small the next
-        // would be below rounding.
-        if step.abs() <= 1e-9 * (t.abs() + a2.min()) {
-            return Some(t + step);
-        }
-        t = if t + step > lo && t + step < hi {
-            t + step
-        } else {
-            0.5 * (lo + hi)
-        };
-    }
-    None
-}
-
-/// `integral_lo^hi g(x) dx` of [`fan_direction`] by adaptive Gauss-Kronrod 7-15.
-fn fan_integral(a: &V3, r1: &V3, r1r2: &V3, lo: f64, hi: f64, depth: u32) -> Option<V3> {
-    let centre = 0.5 * (lo + hi);
-    let half = 0.5 * (hi - lo);
-    let mut kronrod = V3::zeros();
-    let mut gauss = V3::zeros();
-    for (k, (&x, &w)) in GK15_NODES.iter().zip(&GK15_WEIGHTS).enumerate() {
-        let g = if x == 0.0 {
-            fan_direction(a, r1, r1r2, centre)?
-        } else {
-            fan_direction(a, r1, r1r2, centre - half * x)?
-                + fan_direction(a, r1, r1r2, centre + half * x)?
-        };
-        kronrod += w * g;
-        if k % 2 == 1 {
-            gauss += G7_WEIGHTS[k / 2] * g;
-        }
-    }
-    let (kronrod, gauss) = (kronrod * half, gauss * half);
-    if (kronrod - gauss).amax() <= FAN_TOLERANCE * (hi - lo) || depth >= FAN_MAX_DEPTH {
-        return Some(kronrod);
-    }
-    Some(
-        fan_integral(a, r1, r1r2, lo, centre, depth + 1)?
-            + fan_integral(a, r1, r1r2, centre, hi, depth + 1)?,
-    )
-}
-
-/// Allowed error bound of an end correction of [`fan_run`] (over 12, the difference of the
-/// four- and five-point first derivatives, which bounds the four-point one's error; the
-/// five-point estimate used is closer still).
-const FAN_END_TOLERANCE: f64 = 1e-6;
-
-/// The first derivative of [`fan_direction`] at sample `s` from the samples `s, s + dir, ...,
-/// s + 4 dir` (`dir` = +1 or -1, five-point one-sided differences, in the direction of
-/// increasing index), with the difference to the four-point estimate as its error bound.
-fn fan_end_derivative(g: &[V3; 5], dir: f64) -> (V3, f64) {
-    let d5 = (-25.0 * g[0] + 48.0 * g[1] - 36.0 * g[2] + 16.0 * g[3] - 3.0 * g[4]) / 12.0;
-    let d4 = (-11.0 * g[0] + 18.0 * g[1] - 9.0 * g[2] + 2.0 * g[3]) / 6.0;
-    (d5 * dir, (d5 - d4).amax())
-}
-
-/// `sum_{i = m}^{n} g(i)` of [`fan_direction`] over a run of samples on one smooth piece of
-/// the fan: the Euler-Maclaurin formula, the integral by [`fan_integral`] plus the end
-/// corrections `(g(m) + g(n)) / 2 + (g'(n) - g'(m)) / 12` (the next term, a third derivative
-/// over 720, is far below the tolerance). Where the summands turn too fast near an end for the
-/// derivative's five-point estimate, samples are taken directly from that end (1, 2, 4, ...)
-/// until it is smooth; short runs are summed directly.
-fn fan_run(a: &V3, r1: &V3, r1r2: &V3, mut m: usize, mut n: usize) -> Option<V3> {
-    let g = |i: usize| fan_direction(a, r1, r1r2, i as f64);
-    let mut sum = V3::zeros();
-    let mut ends = [V3::zeros(); 2];
-    for (end, dir) in [(0, 1.0), (1, -1.0)] {
-        let mut step = 1;
-        loop {
-            if n < m + 16 + step {
-                for i in m..=n {
-                    sum += g(i)?;
-                }
-                return Some(sum);
-            }
-            let at = if end == 0 { m } else { n };
-            let at_k = |k: usize| if end == 0 { at + k } else { at - k };
-            let samples = [g(at)?, g(at_k(1))?, g(at_k(2))?, g(at_k(3))?, g(at_k(4))?];
-            let (d, err) = fan_end_derivative(&samples, dir);
-            if err / 12.0 <= FAN_END_TOLERANCE {
-                ends[end] = if end == 0 {
-                    0.5 * samples[0] - d / 12.0
-                } else {
-                    0.5 * samples[0] + d / 12.0
-                };
-                break;
-            }
-            for v in samples.iter().take(step) {
-                sum += v;
-            }
-            for k in 5..step {
-                sum += g(at_k(k))?;
-            }
-            if end == 0 {
-                m += step;
-            } else {
-                n -= step;
-            }
-            step *= 2;
-        }
-    }
-    Some(sum + fan_integral(a, r1, r1r2, m as f64, n as f64, 0)? + ends[0] + ends[1])
-}
-
-/// OpenSim's fan sum ([`fan_sum_direct`]) from a few dozen closest points instead of 298: the
-/// summands are smooth along the chord except where it crosses the plane normal to the
-/// ellipsoid's shortest axis (inside the focal ellipse the closest point jumps from one side
-/// to the other), so the samples are summed in a run on each side of that crossing
-/// ([`fan_run`]), the two samples next to it directly. `None` where a closest point fails (the
-/// caller then takes the samples one by one, as OpenSim does).
-fn fan_sum(a: &V3, r1: &V3, r1r2: &V3) -> Option<V3> {
-    let (first, last) = (1, NUM_FAN_SAMPLES - 2);
-    let k = a.imin();
-    let crossing = -r1[k] / r1r2[k] * NUM_FAN_SAMPLES as f64;
-    if crossing.is_finite() && crossing > first as f64 && crossing < last as f64 {
-        let below = crossing.floor() as usize;
-        let mut sum = fan_direction(a, r1, r1r2, below as f64)?
-            + fan_direction(a, r1, r1r2, (below + 1) as f64)?;
-        if below > first {
-            sum += fan_run(a, r1, r1r2, first, below - 1)?;
-        }
-        if below + 1 < last {
-            sum += fan_run(a, r1, r1r2, below + 2, last)?;
-        }
-        Some(sum)
-    } else {
-        fan_run(a, r1, r1r2, first, last)
     }
 }
 
@@ -628,15 +408,6 @@ fn surface_polyline(
 /// coordinate plane `p` lies on; otherwise by Newton's method on the Lagrange parameter. `None`
 /// where OpenSim's 64 Newton steps do not converge (OpenSim then leaves its output unchanged).
 fn closest_point(a: &V3, p: &V3, special_axis: Option<usize>) -> Option<V3> {
-    closest_point_polished(a, p, special_axis, false)
-}
-
-/// [`closest_point`], with `polish`: once OpenSim's tolerance is met, [`polish_parameter`]
-/// takes the point to rounding. OpenSim's `|f| < 1e-9` alone leaves the point off the surface
-/// where the root nears a pole of `f` (next to the medial surface; up to 0.1 in scaled units
-/// in the random cases of the tests), and its direction from a sample near the surface off by
-/// the inverse of that distance.
-fn closest_point_polished(a: &V3, p: &V3, special_axis: Option<usize>, polish: bool) -> Option<V3> {
     let axis = special_axis.or_else(|| {
         // On several coordinate planes: the section with the smallest radii.
         let mut best: Option<(usize, f64)> = None;
@@ -678,11 +449,7 @@ fn closest_point_polished(a: &V3, p: &V3, special_axis: Option<usize>, polish: b
         let (p2, q2, r2) = (pp * pp, q * q, r * r);
         let f = p2 * q2 * r2 - a2u2 * q2 * r2 - b2v2 * p2 * r2 - c2w2 * p2 * q2;
         if f.abs() < 1e-9 {
-            if polish {
-                t = polish_parameter(&a2, &a.component_mul(p), t);
-            }
-            let d = a2.add_scalar(t);
-            return Some(a2.component_mul(p).component_div(&d));
+            return Some(V3::new(a2[0] * u / pp, a2[1] * v / q, a2[2] * w / r));
         }
         let (pq, pr, qr) = (pp * q, pp * r, q * r);
         let pqr = pp * q * r;
@@ -694,37 +461,6 @@ fn closest_point_polished(a: &V3, p: &V3, special_axis: Option<usize>, polish: b
         t -= f / fp;
     }
     None
-}
-
-/// Newton's method on `phi(t) = 1 / |w(t)| - 1`, `w_k = a_k p_k / (t + a_k^2)` (`au = a .* p`,
-/// `a2` the squared semi-axes), from a parameter `t` that meets OpenSim's tolerance: `phi` has
-/// the closest point's root without the sextic's poles (nearly linear in `t`: exactly so for a
-/// sphere), so a few steps reach it to rounding; a step is kept only while it stays beyond the
-/// poles and reduces `|phi|`.
-fn polish_parameter(a2: &V3, au: &V3, mut t: f64) -> f64 {
-    let phi = |t: f64| {
-        let d = a2.add_scalar(t);
-        let w = au.component_div(&d);
-        let w2 = w.component_mul(&w);
-        let s = w2.sum();
-        (
-            1.0 / s.sqrt() - 1.0,
-            w2.component_div(&d).sum() / (s * s.sqrt()),
-        )
-    };
-    let (mut value, mut slope) = phi(t);
-    for _ in 0..4 {
-        let next = t - value / slope;
-        if next.is_nan() || next + a2.min() <= 0.0 {
-            break;
-        }
-        let (v, s) = phi(next);
-        if v.is_nan() || v.abs() >= value.abs() {
-            break;
-        }
-        (t, value, slope) = (next, v, s);
-    }
-    t
 }
 
 /// The point of the ellipse `(x/a)^2 + (y/b)^2 = 1` closest to `(u, v)` (Eberly, as OpenSim's
@@ -774,115 +510,4 @@ fn closest_point_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
         t -= f / fp;
     }
     (a2 * u / p, b2 * v / q)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn gauss_kronrod_rules_are_exact_for_their_degrees() {
-        let rule = |weights: &dyn Fn(usize) -> Option<f64>, p: i32| {
-            let mut sum = 0.0;
-            for (k, &x) in GK15_NODES.iter().enumerate() {
-                if let Some(w) = weights(k) {
-                    sum += if x == 0.0 {
-                        w * 0f64.powi(p)
-                    } else {
-                        w * (x.powi(p) + (-x).powi(p))
-                    };
-                }
-            }
-            sum
-        };
-        let kronrod = |k: usize| Some(GK15_WEIGHTS[k]);
-        let gauss = |k: usize| (k % 2 == 1).then(|| G7_WEIGHTS[k / 2]);
-        for p in (0..=22).step_by(2) {
-            let exact = 2.0 / (p as f64 + 1.0);
-            assert!((rule(&kronrod, p) - exact).abs() < 1e-15, "K15, x^{p}");
-            if p <= 12 {
-                assert!((rule(&gauss, p) - exact).abs() < 1e-15, "G7, x^{p}");
-            }
-        }
-    }
-
-    /// Chords between random points of random ellipsoids (scaled as OpenSim scales them), half
-    /// of them across the jump of the fan: the closest points of [`lagrange_parameter`] lie on
-    /// the surface along its normal from the sample (to rounding); the fan's direction from
-    /// [`fan_sum`] is that of the same closest points summed sample by sample to 1e-7 (the
-    /// tolerances of the integration and of its end corrections; worst 5e-9), and OpenSim's to
-    /// 1e-9 in most cases. Where they differ more (worst 3e-3), OpenSim's closest points are
-    /// the ones in error: its `|f| < 1e-9` stops up to 0.1 (scaled) off the surface near the
-    /// medial surface.
-    #[test]
-    fn fan_sum_matches_the_sample_by_sample_fan() {
-        let mut state = 0x2545_f491_4f6c_dd1d_u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
-        let mut worst = 0.0f64;
-        let mut crossing = 0;
-        let mut against_opensim = Vec::new();
-        for case in 0..400 {
-            let radii = V3::new(
-                0.005 + 0.03 * uniform(),
-                0.005 + 0.03 * uniform(),
-                0.005 + 0.03 * uniform(),
-            );
-            let a = radii * (3.0 / radii.sum());
-            let mut on_surface = || {
-                let d = V3::new(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5);
-                d / d.component_div(&a).norm()
-            };
-            let (r1, r2) = (on_surface(), on_surface());
-            let r1r2 = r2 - r1;
-            let k = a.imin();
-            if r1[k] * r2[k] < 0.0 {
-                crossing += 1;
-            }
-            let Some(fast) = fan_sum(&a, &r1, &r1r2) else {
-                continue;
-            };
-            let mut polished = V3::zeros();
-            for i in 1..NUM_FAN_SAMPLES - 1 {
-                polished += fan_direction(&a, &r1, &r1r2, i as f64).unwrap();
-            }
-            let a2 = a.component_mul(&a);
-            for x in [0.5, 37.0, 150.25, 297.5] {
-                let p = r1 + (x / NUM_FAN_SAMPLES as f64) * r1r2;
-                let t = lagrange_parameter(&a2, &a.component_mul(&p)).unwrap();
-                let c = a2.component_mul(&p).component_div(&a2.add_scalar(t));
-                let level = c.component_div(&a).norm_squared() - 1.0;
-                assert!(
-                    level.abs() < 1e-13,
-                    "case {case}: {level:e} off the surface"
-                );
-                let normal = unit(&c.component_div(&a2));
-                assert!(
-                    (unit(&(c - p)) - normal).norm() < 1e-9,
-                    "case {case}: not normal"
-                );
-            }
-            let diff = (unit(&fast) - unit(&polished)).norm();
-            worst = worst.max(diff);
-            assert!(diff < 1e-7, "case {case}: {diff:e} ({fast} vs {polished})");
-            let opensim = fan_sum_direct(&a, &r1, &r1r2, V3::repeat(f64::NAN));
-            against_opensim.push((unit(&fast) - unit(&opensim)).norm());
-        }
-        against_opensim.sort_by(f64::total_cmp);
-        let median = against_opensim[against_opensim.len() / 2];
-        assert!(median < 1e-9, "{median:e}");
-        assert!(
-            crossing > 100,
-            "{crossing} chords cross the shortest axis's plane"
-        );
-        eprintln!(
-            "fan direction: worst {worst:.1e} against the polished samples; against OpenSim's, \
-             median {median:.1e}, worst {:.1e}",
-            against_opensim[against_opensim.len() - 1]
-        );
-    }
 }

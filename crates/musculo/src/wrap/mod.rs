@@ -29,11 +29,7 @@
 //! - **Ellipsoid** (`WrapEllipsoid::wrapLine`): wraps only if the segment crosses the ellipsoid.
 //!   A point `c1` on the surface is found from the segment (the "Frans" axial technique, a fan of
 //!   300 closest points, or their blend, by [`WrapMethod`]); the wrapping plane holds `p1`, `p2`
-//!   and `c1`. The fan's sum of 298 unit vectors is taken, to 1e-8 of its direction, from a few
-//!   dozen closest points (Gauss-Kronrod integration with Euler-Maclaurin end corrections on
-//!   each side of the jump where the chord crosses the plane of the two longest axes), each
-//!   polished to rounding: OpenSim's own points stop at `|f| < 1e-9`, which near the medial
-//!   surface leaves them off the surface, so its fan there is the less accurate one. Each tangent point is found by OpenSim's damped Gauss-Newton iteration
+//!   and `c1`. Each tangent point is found by OpenSim's damped Gauss-Newton iteration
 //!   (`calcTangentPoint`) on four equations (in the plane, on the surface, tangent line from the
 //!   end point). The wrapped length is that of a polyline of at most 499 chords of about 1 mm on
 //!   the plane section (`CalcDistanceOnEllipsoid`): OpenSim's number, not the geodesic.
@@ -47,10 +43,9 @@
 //! wrap object, all quadrants, all ellipsoid methods, lines that miss, cross, start inside, or
 //! lie on the inactive side) and writes `reference/wrap_*.csv`; `tests/wrap_opensim.rs` compares
 //! whether the path wraps, the tangent points, the surface length and the path length: worst
-//! differences 7e-15 m (cylinder, 400 cases with one or two wraps on the path), 2.1e-7 m
-//! (ellipsoid, 160; 3e-16 m with OpenSim's fan sampled point by point, see above), 3e-14 m
-//! (sphere, 160); moment arms about a pin joint 1.1e-14 m (ellipsoid 5.7e-8 m) and their path
-//! lengths 7.5e-12 m (ellipsoid 7e-8 m; 320). OpenSim behaviours kept so that the numbers
+//! differences 7e-15 m (cylinder, 400 cases with one or two wraps on the path), 3e-16 m
+//! (ellipsoid, 160), 3e-14 m (sphere, 160); moment arms about a pin joint 1.1e-14 m and their
+//! path lengths 7.5e-12 m (320). OpenSim behaviours kept so that the numbers
 //! //! agree, which a caller may want to know:
 //! - a quadrant-constrained cylinder wrap that goes the long way round uses `2 pi - theta` of a
 //!   *signed* angle, so it can exceed a full turn; with a quadrant the cylinder's path can also
