@@ -359,9 +359,9 @@ fn with_points(length: PathLength, pts: &[PointState]) -> PathEval {
 pub struct PathPass<'k, 'm> {
     kin: &'k Kinematics<'m>,
     coordinates: Vec<usize>,
-    /// Per body: whether its columns are in `columns` yet.
-    ready: Vec<bool>,
-    /// Per body, per coordinate of `coordinates`: `(omega, v0)`.
+    /// Per body: where its columns start in `columns` (`usize::MAX`: not computed yet).
+    slot: Vec<usize>,
+    /// Per body computed so far, per coordinate of `coordinates`: `(omega, v0)`.
     columns: Vec<(Vector3<f64>, Vector3<f64>)>,
     points: Vec<PointState>,
     surface: Vec<f64>,
@@ -376,8 +376,8 @@ impl<'k, 'm> PathPass<'k, 'm> {
         Self {
             kin,
             coordinates: coordinates.to_vec(),
-            ready: vec![false; nb],
-            columns: vec![(Vector3::zeros(), Vector3::zeros()); nb * coordinates.len()],
+            slot: vec![usize::MAX; nb],
+            columns: Vec::new(),
             points: Vec::new(),
             surface: Vec::new(),
             arms: vec![0.0; coordinates.len()],
@@ -408,14 +408,13 @@ impl<'k, 'm> PathPass<'k, 'm> {
     }
 
     fn body_columns(&mut self, b: usize) {
-        if self.ready[b] {
+        if self.slot[b] != usize::MAX {
             return;
         }
-        let n = self.coordinates.len();
-        for (k, &c) in self.coordinates.iter().enumerate() {
-            self.columns[b * n + k] = self.kin.body_velocity_column(b, c);
+        self.slot[b] = self.columns.len();
+        for &c in &self.coordinates {
+            self.columns.push(self.kin.body_velocity_column(b, c));
         }
-        self.ready[b] = true;
     }
 
     /// The current path into `points`, the moment arms into `arms`.
@@ -443,9 +442,10 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 continue;
             }
             let u = d / len;
+            let (sa, sb) = (self.slot[a.body], self.slot[b.body]);
             for (k, &c) in self.coordinates.iter().enumerate() {
-                let (wa, va) = self.columns[a.body * n + k];
-                let (wb, vb) = self.columns[b.body * n + k];
+                let (wa, va) = self.columns[sa + k];
+                let (wb, vb) = self.columns[sb + k];
                 let mut dv = wb.cross(&b.position) + vb - wa.cross(&a.position) - va;
                 for (cc, v) in &b.own {
                     if *cc == c {
