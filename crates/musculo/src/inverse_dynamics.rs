@@ -261,40 +261,11 @@ pub fn inverse_dynamics(
     settings: &IdSettings,
 ) -> Result<IdResult> {
     let n = traj.time.len();
-    if n < 5 {
-        return Err(MusculoError::InvalidInput(format!(
-            "{n} frames of coordinates: at least 5 are needed"
-        )));
-    }
-    let dt = traj
-        .time
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(f64::INFINITY, f64::min);
-    let dt_max = traj
-        .time
-        .windows(2)
-        .map(|w| w[1] - w[0])
-        .fold(0.0, f64::max);
-    if dt <= 0.0 || dt.is_nan() || (dt_max - dt) > 1e-6 * dt {
-        return Err(MusculoError::InvalidInput(format!(
-            "coordinates must be evenly sampled (steps from {dt} to {dt_max} s)"
-        )));
-    }
+    let processed = process_coordinates(traj, settings.lowpass_hz)?;
     let nc = model.coordinates.len();
-    let pad = n / 2;
-    let mut cols = Vec::with_capacity(nc);
-    for c in 0..nc {
-        let x: Vec<f64> = traj.frames.iter().map(|f| f[c]).collect();
-        let mut s = opensim_pad(&x, pad);
-        if let Some(fc) = settings.lowpass_hz {
-            s = opensim_lowpass_iir(dt, fc, &s);
-        }
-        cols.push(s);
-    }
     let start = settings.start.unwrap_or(traj.time[0]);
     let end = settings.end.unwrap_or(traj.time[n - 1]);
-    let tol = 1e-9 * dt.max(1.0);
+    let tol = 1e-9 * processed.dt.max(1.0);
     let frames: Vec<usize> = (0..n)
         .filter(|&i| traj.time[i] >= start - tol && traj.time[i] <= end + tol)
         .collect();
@@ -315,7 +286,84 @@ pub fn inverse_dynamics(
             .collect(),
         forces: Vec::with_capacity(frames.len()),
     };
+    debug_assert_eq!(processed.q.first().map_or(nc, Vec::len), nc);
     for &i in &frames {
+        let (q, qd, qdd) = (&processed.q[i], &processed.qd[i], &processed.qdd[i]);
+        let kin = Kinematics::new(model, q)?;
+        let applied = loads.map(|l| l.at(traj.time[i], &kin)).unwrap_or_default();
+        let mut tau = generalized_forces(&kin, qd, qdd, &applied);
+        if settings.include_forces {
+            for (t, p) in tau.iter_mut().zip(passive_generalized_forces(&kin, qd)?) {
+                *t -= p;
+            }
+        }
+        out.forces.push(tau);
+    }
+    Ok(out)
+}
+
+/// Coordinates processed as OpenSim's tools process them before differentiating (see the module
+/// documentation): padded, low-passed, then differentiated by fourth-order central differences.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ProcessedCoordinates {
+    /// The time step, s.
+    pub dt: f64,
+    /// Per frame of the trajectory, the filtered values (radians, metres).
+    pub q: Vec<Vec<f64>>,
+    /// Per frame, the speeds (rad/s, m/s).
+    pub qd: Vec<Vec<f64>>,
+    /// Per frame, the accelerations (rad/s^2, m/s^2).
+    pub qdd: Vec<Vec<f64>>,
+}
+
+/// Pads, low-passes (`lowpass_hz`, `None` for none) and differentiates every coordinate of
+/// `traj` as [`inverse_dynamics`] does; one entry per frame of `traj`.
+///
+/// # Errors
+/// [`MusculoError::InvalidInput`] for fewer than five frames or an uneven time step.
+pub fn process_coordinates(
+    traj: &CoordinateTrajectory,
+    lowpass_hz: Option<f64>,
+) -> Result<ProcessedCoordinates> {
+    let n = traj.time.len();
+    if n < 5 {
+        return Err(MusculoError::InvalidInput(format!(
+            "{n} frames of coordinates: at least 5 are needed"
+        )));
+    }
+    let dt = traj
+        .time
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(f64::INFINITY, f64::min);
+    let dt_max = traj
+        .time
+        .windows(2)
+        .map(|w| w[1] - w[0])
+        .fold(0.0, f64::max);
+    if dt <= 0.0 || dt.is_nan() || (dt_max - dt) > 1e-6 * dt {
+        return Err(MusculoError::InvalidInput(format!(
+            "coordinates must be evenly sampled (steps from {dt} to {dt_max} s)"
+        )));
+    }
+    let nc = traj.frames.first().map_or(0, Vec::len);
+    let pad = n / 2;
+    let mut cols = Vec::with_capacity(nc);
+    for c in 0..nc {
+        let x: Vec<f64> = traj.frames.iter().map(|f| f[c]).collect();
+        let mut s = opensim_pad(&x, pad);
+        if let Some(fc) = lowpass_hz {
+            s = opensim_lowpass_iir(dt, fc, &s);
+        }
+        cols.push(s);
+    }
+    let mut out = ProcessedCoordinates {
+        dt,
+        q: Vec::with_capacity(n),
+        qd: Vec::with_capacity(n),
+        qdd: Vec::with_capacity(n),
+    };
+    for i in 0..n {
         let k = i + pad;
         let mut q = vec![0.0; nc];
         let mut qd = vec![0.0; nc];
@@ -327,15 +375,9 @@ pub fn inverse_dynamics(
             qd[c] = (m2 - 8.0 * m1 + 8.0 * p1 - p2) / (12.0 * dt);
             qdd[c] = (-m2 + 16.0 * m1 - 30.0 * s[k] + 16.0 * p1 - p2) / (12.0 * dt * dt);
         }
-        let kin = Kinematics::new(model, &q)?;
-        let applied = loads.map(|l| l.at(traj.time[i], &kin)).unwrap_or_default();
-        let mut tau = generalized_forces(&kin, &qd, &qdd, &applied);
-        if settings.include_forces {
-            for (t, p) in tau.iter_mut().zip(passive_generalized_forces(&kin, &qd)?) {
-                *t -= p;
-            }
-        }
-        out.forces.push(tau);
+        out.q.push(q);
+        out.qd.push(qd);
+        out.qdd.push(qdd);
     }
     Ok(out)
 }

@@ -32,6 +32,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod comak;
 pub mod comak_settings;
 pub mod contact;
 pub mod error;

@@ -1,0 +1,1142 @@
+//! A COMAK-class solver (OpenSim-JAM's `COMAKTool`): per frame, the secondary knee coordinates,
+//! the muscle activations and the reserve actuators that satisfy the model's equations of
+//! motion (muscles, ligaments, cartilage contact, springs, reserves against inertia, gravity and
+//! the external loads; the primary accelerations equal the measured ones, the secondary ones
+//! vanish) at the least COMAK cost.
+//!
+//! # The problem (COMAK's definitions, from OpenSim-JAM's `COMAKTool` / `COMAKTarget`)
+//! - Primary and prescribed coordinates: the coordinates file, in radians, resampled linearly
+//!   to `time_step`, padded and low-passed as OpenSim does and differentiated
+//!   ([`crate::inverse_dynamics::process_coordinates`]).
+//! - Unknowns: the activation `a_m` of every muscle (bounds `[0, 1]`), the control `u_r` of
+//!   every coordinate actuator acting on a primary or secondary coordinate (the model's own and
+//!   those of `force_set_file`; bounds their control range) and the secondary coordinates
+//!   (bounds: the previous frame's value `+- max_change`).
+//! - Muscle force: `a F_max` along the path (COMAK's override actuation: no force-length,
+//!   force-velocity or passive terms).
+//! - Cost: `sum_m 1e6 V_m W_m |a_m - a_des,m|^2 + sum_r 1000 |u_r F_r|^2`, with `V_m` the
+//!   muscle volume `l_opt F_max / 350 kPa` normalised by the largest (OpenSim-JAM's
+//!   `computeMuscleVolumes`), `W_m` and `a_des,m` the settings' `COMAKCostFunctionParameter`
+//!   (default 1 and 0), exponent 2. `contact_energy_weight` other than 0 is refused.
+//! - COMAK damping: on each secondary coordinate the generalized force
+//!   `-comak_damping (q - q_prev) / dt`, `q_prev` the previous frame's solution; the secondary
+//!   speeds are `(q - q_prev) / dt` as COMAK sets them.
+//! - Settle step (`settle_secondary_coordinates_at_start`): OpenSim-JAM integrates the model
+//!   forward with only the secondary coordinates free and every muscle at 2 % of its maximum
+//!   isometric force, without external loads, until the secondary coordinates change by less
+//!   than `settle_threshold`. arthro solves for the state that simulation settles to directly:
+//!   the static equilibrium of the secondary coordinates under the same forces (Newton's
+//!   method, stopped when the largest step is below `settle_threshold` and the largest
+//!   secondary residual below the force tolerance).
+//!
+//! # The solver
+//! Sequential quadratic programming on the exact nonlinear constraints (not COMAK's repeated
+//! linearisation with a fixed iteration cap): at each iterate the constraints are linearised
+//! with the Jacobian of [`eval`] (exact activation and reserve columns; contact through the
+//! contact crate's exact 6x6 wrench derivative; ligament stiffness from exact moment arms; the
+//! moment arms' own change with the secondary coordinates, i.e. the second derivative of a
+//! wrapped path's length, and the change of the inverse-dynamics forces by central differences
+//! of exact first derivatives), the quadratic subproblem with the bounds is solved by a
+//! primal-dual active-set method whose KKT systems faer factorises ([`qp`]), and the step is
+//! accepted by an l1 merit line search. The cost's Hessian is exact (diagonal); the constraint
+//! curvature's share of the Lagrangian's Hessian is replaced by a small proximal term on the
+//! secondary coordinates, which changes the path to the solution, not the solution. A frame
+//! starts from the previous frame's solution and active set.
+//!
+//! A frame is converged when the largest primary and secondary generalized-force residuals are
+//! below [`ComakOptions::force_tolerance`] and the first-order optimality (KKT) residual below
+//! [`ComakOptions::optimality_tolerance`]; every frame reports both, its iterations and its
+//! largest reserve, converged or not.
+
+pub mod eval;
+mod qp;
+
+use std::path::Path;
+use std::time::Instant;
+
+use arthro_contact::cartilage::CartilageCache;
+use nalgebra::{DMatrix, Vector3};
+use roxmltree::Document;
+
+use crate::comak_settings::ComakSettings;
+use crate::contact::{ArticularContactForces, ArticularContactModel};
+use crate::error::{MusculoError, Result};
+use crate::external_loads::ExternalLoads;
+use crate::inverse_dynamics::{ProcessedCoordinates, process_coordinates};
+use crate::kinematics::Kinematics;
+use crate::model::{Model, MotionType};
+use crate::motion::CoordinateTrajectory;
+pub use eval::Reserve;
+use eval::{Evaluator, FrameState, Geometry, LigamentTerm};
+use qp::Bound;
+
+/// COMAK's muscle specific tension for the volumes, Pa.
+const SPECIFIC_TENSION: f64 = 350_000.0;
+/// COMAK's settle step's muscle force, fraction of the maximum isometric force.
+const SETTLE_ACTIVATION: f64 = 0.02;
+
+/// Solver settings (the model and trial settings come from [`ComakSettings`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ComakOptions {
+    /// Largest SQP iterations per frame (default: the settings' `max_iterations`).
+    pub max_iterations: u32,
+    /// Largest primary and secondary generalized-force residual of a converged frame (N or
+    /// N m; default 1e-3).
+    pub force_tolerance: f64,
+    /// Largest first-order optimality residual of a converged frame, relative to the cost
+    /// gradient's largest entry (default 1e-3; see the module documentation).
+    pub optimality_tolerance: f64,
+    /// Largest Newton iterations of the settle step (default 200).
+    pub settle_iterations: u32,
+}
+
+impl ComakOptions {
+    /// The defaults with the iteration limit of `settings`.
+    pub fn from_settings(settings: &ComakSettings) -> Self {
+        Self {
+            max_iterations: settings.max_iterations.max(1),
+            force_tolerance: 1e-3,
+            optimality_tolerance: 1e-3,
+            settle_iterations: 200,
+        }
+    }
+}
+
+/// The files a settings file names, read.
+#[derive(Debug, Clone)]
+pub struct ComakInputs {
+    /// The model.
+    pub model: Model,
+    /// The coordinates as read (radians, metres).
+    pub trajectory: CoordinateTrajectory,
+    /// The external loads, if any.
+    pub loads: Option<ExternalLoads>,
+    /// The coordinate actuators of `force_set_file`.
+    pub force_set: Vec<Reserve>,
+}
+
+impl ComakInputs {
+    /// Reads the model, coordinates, external loads and force set of `settings`.
+    ///
+    /// # Errors
+    /// The reading errors of each file (naming it); [`MusculoError::InvalidInput`] for
+    /// `replace_force_set` (not supported) and for a force set element other than
+    /// `CoordinateActuator`.
+    pub fn read(settings: &ComakSettings) -> Result<Self> {
+        if settings.replace_force_set {
+            return Err(MusculoError::InvalidInput(format!(
+                "{}: replace_force_set = true is not supported (the model's forces are kept)",
+                settings.file.display()
+            )));
+        }
+        let model = crate::read_model(&settings.model_file)?;
+        let trajectory = CoordinateTrajectory::read(&model, &settings.coordinates_file)?;
+        let loads = settings
+            .external_loads_file
+            .as_ref()
+            .map(|f| ExternalLoads::read(&model, f))
+            .transpose()?;
+        let force_set = match &settings.force_set_file {
+            Some(f) => read_force_set(&model, f)?,
+            None => Vec::new(),
+        };
+        Ok(Self {
+            model,
+            trajectory,
+            loads,
+            force_set,
+        })
+    }
+}
+
+/// Reads the `CoordinateActuator`s of an OpenSim `ForceSet` file (its `defaults` filling
+/// missing properties as OpenSim does: optimal force 1, controls unbounded).
+///
+/// # Errors
+/// [`MusculoError::Io`], [`MusculoError::Xml`]; [`MusculoError::Element`] naming the line for
+/// an unknown coordinate, a value that does not parse, or a force other than a
+/// `CoordinateActuator`.
+pub fn read_force_set(model: &Model, path: &Path) -> Result<Vec<Reserve>> {
+    let text = std::fs::read_to_string(path).map_err(|source| MusculoError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let doc = Document::parse(&text).map_err(|e| MusculoError::Xml {
+        path: path.to_path_buf(),
+        line: e.pos().row,
+        message: e.to_string(),
+    })?;
+    let err = |node: roxmltree::Node, message: String| MusculoError::Element {
+        path: path.to_path_buf(),
+        line: doc.text_pos_at(node.range().start).row,
+        element: node.tag_name().name().to_string(),
+        message,
+    };
+    let mut out = Vec::new();
+    let Some(objects) = doc
+        .descendants()
+        .find(|n| n.has_tag_name("ForceSet"))
+        .and_then(|fs| fs.children().find(|n| n.has_tag_name("objects")))
+    else {
+        return Ok(out);
+    };
+    for f in objects.children().filter(|n| n.is_element()) {
+        if !f.has_tag_name("CoordinateActuator") {
+            return Err(err(
+                f,
+                "only CoordinateActuator is read from a COMAK force set".into(),
+            ));
+        }
+        let text_of = |tag: &str| {
+            f.children()
+                .find(|n| n.has_tag_name(tag))
+                .and_then(|n| n.text())
+                .map(str::trim)
+        };
+        let number = |tag: &str, default: f64| -> Result<f64> {
+            match text_of(tag) {
+                None | Some("") => Ok(default),
+                Some(t) => match t {
+                    "Inf" | "inf" | "+Inf" => Ok(f64::INFINITY),
+                    "-Inf" | "-inf" => Ok(f64::NEG_INFINITY),
+                    _ => t
+                        .parse::<f64>()
+                        .map_err(|_| err(f, format!("<{tag}> `{t}` is not a number"))),
+                },
+            }
+        };
+        if matches!(text_of("appliesForce"), Some("false")) {
+            continue;
+        }
+        let name = f.attribute("name").unwrap_or("").to_string();
+        let coord = text_of("coordinate").unwrap_or("");
+        let coord = coord.rsplit('/').next().unwrap_or(coord);
+        let coordinate = model.coordinate_index(coord).ok_or_else(|| {
+            err(
+                f,
+                format!("`{name}`: coordinate `{coord}` is not in the model"),
+            )
+        })?;
+        out.push(Reserve {
+            name,
+            coordinate,
+            optimal_force: number("optimal_force", 1.0)?,
+            control_range: [
+                number("min_control", f64::NEG_INFINITY)?,
+                number("max_control", f64::INFINITY)?,
+            ],
+        });
+    }
+    Ok(out)
+}
+
+/// Linear resampling of a trajectory to step `dt` from its first time (OpenSim's
+/// `Storage::resampleLinear`).
+fn resample(traj: &CoordinateTrajectory, dt: f64) -> CoordinateTrajectory {
+    let (t0, t1) = (traj.time[0], traj.time[traj.time.len() - 1]);
+    let n = ((t1 - t0) / dt + 1e-9).floor() as usize + 1;
+    let mut out = traj.clone();
+    out.time = (0..n).map(|k| t0 + k as f64 * dt).collect();
+    out.frames = out
+        .time
+        .iter()
+        .map(|&t| {
+            let i = traj
+                .time
+                .partition_point(|&x| x <= t)
+                .clamp(1, traj.time.len() - 1);
+            let (ta, tb) = (traj.time[i - 1], traj.time[i]);
+            let w = if tb > ta {
+                ((t - ta) / (tb - ta)).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            traj.frames[i - 1]
+                .iter()
+                .zip(&traj.frames[i])
+                .map(|(a, b)| a + w * (b - a))
+                .collect()
+        })
+        .collect();
+    out
+}
+
+/// One contact pair's results in its casting mesh frame (OpenSim-JAM's `casting_mesh`
+/// outputs), SI.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ContactSummary {
+    /// The contact force's name.
+    pub name: String,
+    /// Total force on the casting mesh (tibia, patella), its frame, N.
+    pub force: Vector3<f64>,
+    /// The share of the triangles with centroid `z < 0` in the casting frame (medial for a
+    /// right knee, whose frames have `z` lateral), N.
+    pub medial_force: Vector3<f64>,
+    /// The share of the triangles with centroid `z >= 0` (lateral for a right knee), N.
+    pub lateral_force: Vector3<f64>,
+    /// Centre of pressure in the casting frame, m (`None` without contact).
+    pub centre_of_pressure: Option<Vector3<f64>>,
+    /// Largest triangle pressure, Pa.
+    pub peak_pressure: f64,
+    /// Contact area, m^2.
+    pub area: f64,
+}
+
+fn summarize_contact(pair: &ArticularContactModel, f: &ArticularContactForces) -> ContactSummary {
+    let r = &f.in_casting_frame;
+    let mesh = pair.pair().casting();
+    let (mut med, mut lat) = (Vector3::zeros(), Vector3::zeros());
+    for i in 0..r.pressure.len() {
+        if r.pressure[i] <= 0.0 {
+            continue;
+        }
+        let fi = mesh.normal(i) * (r.pressure[i] * mesh.area(i));
+        if mesh.centroid(i).z < 0.0 {
+            med += fi;
+        } else {
+            lat += fi;
+        }
+    }
+    // The per-triangle force's sign: the one under which the parts add up to the total.
+    if (med + lat).dot(&r.force) < 0.0 {
+        med = -med;
+        lat = -lat;
+    }
+    ContactSummary {
+        name: pair.name.clone(),
+        force: r.force,
+        medial_force: med,
+        lateral_force: lat,
+        centre_of_pressure: r.centre_of_pressure.map(|p| p / 1000.0),
+        peak_pressure: r.peak_pressure * 1e6,
+        area: r.contact_area * 1e-6,
+    }
+}
+
+/// The outcome of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameSolution {
+    /// Time, s.
+    pub time: f64,
+    /// Whether the frame met both tolerances.
+    pub converged: bool,
+    /// SQP iterations.
+    pub iterations: u32,
+    /// First-order optimality residual (projected gradient of the Lagrangian, relative to the
+    /// cost gradient's largest entry).
+    pub kkt_residual: f64,
+    /// Largest primary generalized-force residual, N or N m.
+    pub primary_residual_max: f64,
+    /// Largest secondary generalized-force residual, N or N m.
+    pub secondary_residual_max: f64,
+    /// Largest reserve generalized force `|u F_r|`, N or N m.
+    pub reserve_max: f64,
+    /// Iterations whose quadratic subproblem stopped at its iteration limit (a feasible but
+    /// not optimal step; the frame's convergence is judged on its own residuals).
+    pub unsettled_subproblems: u32,
+    /// Muscle activations (in [`ComakProblem::muscle_names`] order).
+    pub activations: Vec<f64>,
+    /// Reserve controls (in [`ComakProblem::reserve_names`] order).
+    pub reserve_controls: Vec<f64>,
+    /// All coordinates: value, speed, acceleration (radians, metres, per s, per s^2).
+    pub q: Vec<f64>,
+    /// Speeds.
+    pub qd: Vec<f64>,
+    /// Accelerations.
+    pub qdd: Vec<f64>,
+    /// The contact pairs.
+    pub contacts: Vec<ContactSummary>,
+    /// Wall time of the frame, s.
+    pub seconds: f64,
+}
+
+/// The settle step's outcome.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SettleReport {
+    /// Whether it met its tolerances.
+    pub converged: bool,
+    /// Newton iterations.
+    pub iterations: u32,
+    /// Largest secondary residual at the end, N or N m.
+    pub residual_max: f64,
+    /// The settled secondary coordinates.
+    pub secondary: Vec<f64>,
+}
+
+/// A COMAK problem over a trial: the model's forces, the processed coordinates, the frames.
+#[derive(Debug)]
+pub struct ComakProblem<'m> {
+    ev: Evaluator<'m>,
+    processed: ProcessedCoordinates,
+    time: Vec<f64>,
+    /// Indices into the processed trajectory of the frames to solve.
+    frames: Vec<usize>,
+    /// Per frame, per muscle: `1e6 V W`.
+    muscle_weight: Vec<Vec<f64>>,
+    desired: Vec<Vec<f64>>,
+    max_change: Vec<f64>,
+    /// Internal unit of each secondary (1 for radians, 1e-3 for metres: steps in mm).
+    scale: Vec<f64>,
+    /// Per constrained row, the unbounded reserve that gives the subproblem its feasible start.
+    reserve_row_owner: Vec<Option<usize>>,
+    settle_threshold: f64,
+    settle: bool,
+    options: ComakOptions,
+    contact_caches: Vec<CartilageCache>,
+}
+
+/// The iterate of the SQP.
+#[derive(Debug, Clone)]
+struct Iterate {
+    a: Vec<f64>,
+    u: Vec<f64>,
+    s: Vec<f64>,
+    active: Vec<Bound>,
+}
+
+impl<'m> ComakProblem<'m> {
+    /// Sets the problem up from `settings` and the files it names (`inputs`).
+    ///
+    /// # Errors
+    /// [`MusculoError::InvalidInput`] naming the setting for an unknown coordinate or actuator,
+    /// a coordinate both primary and secondary, a time window without frames,
+    /// `contact_energy_weight != 0`; the contact models' errors (missing meshes).
+    pub fn new(
+        inputs: &'m ComakInputs,
+        settings: &ComakSettings,
+        options: ComakOptions,
+    ) -> Result<Self> {
+        let model = &inputs.model;
+        let bad =
+            |m: String| MusculoError::InvalidInput(format!("{}: {m}", settings.file.display()));
+        if settings.contact_energy_weight != 0.0 {
+            return Err(bad(format!(
+                "contact_energy_weight = {} is not supported (only 0)",
+                settings.contact_energy_weight
+            )));
+        }
+        let coord = |name: &str| {
+            model
+                .coordinate_index(name)
+                .ok_or_else(|| bad(format!("coordinate `{name}` is not in the model")))
+        };
+        let primary: Vec<usize> = settings
+            .primary_coordinates
+            .iter()
+            .map(|n| coord(n))
+            .collect::<Result<_>>()?;
+        let secondary: Vec<usize> = settings
+            .secondary_coordinates
+            .iter()
+            .map(|s| coord(&s.coordinate))
+            .collect::<Result<_>>()?;
+        if let Some(c) = primary.iter().find(|c| secondary.contains(c)) {
+            return Err(bad(format!(
+                "coordinate `{}` is both primary and secondary",
+                model.coordinates[*c].name
+            )));
+        }
+        let mut cons = primary.clone();
+        cons.extend(&secondary);
+        let mut row_of = vec![None; model.coordinates.len()];
+        for (r, &c) in cons.iter().enumerate() {
+            row_of[c] = Some(r);
+        }
+        // Coordinates that can change each path's length: those of joints on the way to the
+        // ground of some but not all of the path's bodies, and those moving its points.
+        let kin0 = Kinematics::new(model, &model.default_coordinates())?;
+        let path_coords = model
+            .paths
+            .iter()
+            .map(|p| {
+                let mut bodies: Vec<usize> = p
+                    .points
+                    .iter()
+                    .map(|pt| model.frames[pt.frame].body)
+                    .collect();
+                bodies.extend(
+                    p.wraps
+                        .iter()
+                        .map(|w| model.frames[model.wrap_objects[w.wrap_object].frame].body),
+                );
+                let chains: Vec<&[usize]> = bodies.iter().map(|&b| kin0.chain(b)).collect();
+                let mut coords = Vec::new();
+                for ch in &chains {
+                    for &j in *ch {
+                        if chains.iter().all(|c| c.contains(&j)) {
+                            continue;
+                        }
+                        for &c in &model.joints[j].coordinates {
+                            if !coords.contains(&c) {
+                                coords.push(c);
+                            }
+                        }
+                    }
+                }
+                for pt in &p.points {
+                    if let crate::model::PathPointKind::Moving { components } = &pt.kind {
+                        for (_, c) in components.iter().flatten() {
+                            if !coords.contains(c) {
+                                coords.push(*c);
+                            }
+                        }
+                    }
+                }
+                coords.sort_unstable();
+                coords
+            })
+            .collect();
+        let muscles: Vec<usize> = (0..model.muscles.len())
+            .filter(|&m| model.muscles[m].applies_force)
+            .collect();
+        let muscle_force: Vec<f64> = muscles
+            .iter()
+            .map(|&m| model.muscles[m].max_isometric_force)
+            .collect();
+        let volumes: Vec<f64> = muscles
+            .iter()
+            .map(|&m| {
+                model.muscles[m].optimal_fiber_length * model.muscles[m].max_isometric_force
+                    / SPECIFIC_TENSION
+            })
+            .collect();
+        let vmax = volumes.iter().copied().fold(0.0, f64::max);
+        let reserves: Vec<Reserve> = model
+            .actuators
+            .iter()
+            .map(|a| Reserve {
+                name: a.name.clone(),
+                coordinate: a.coordinate,
+                optimal_force: a.optimal_force,
+                control_range: a.control_range,
+            })
+            .chain(inputs.force_set.iter().cloned())
+            .filter(|r| row_of[r.coordinate].is_some())
+            .collect();
+        let mut reserve_row_owner = vec![None; cons.len()];
+        for (k, r) in reserves.iter().enumerate() {
+            let row = row_of[r.coordinate].unwrap_or(0);
+            if reserve_row_owner[row].is_none()
+                && r.optimal_force != 0.0
+                && r.control_range[0] == f64::NEG_INFINITY
+                && r.control_range[1] == f64::INFINITY
+            {
+                reserve_row_owner[row] = Some(k);
+            }
+        }
+        if let Some(row) = reserve_row_owner.iter().position(Option::is_none) {
+            return Err(bad(format!(
+                "coordinate `{}` has no reserve actuator with unbounded control: arthro's COMAK \
+                 needs one on every primary and secondary coordinate (the model's or \
+                 force_set_file's CoordinateActuator)",
+                model.coordinates[cons[row]].name
+            )));
+        }
+        let ligaments = model
+            .ligaments
+            .iter()
+            .filter(|l| l.applies_force)
+            .map(|l| {
+                let law =
+                    arthro_scenarios::BlankevoortLaw::new(l.linear_stiffness, l.transition_strain)
+                        .and_then(|law| law.with_damping(l.damping_coefficient))
+                        .map_err(|e| {
+                            MusculoError::InvalidInput(format!("ligament `{}`: {e}", l.name))
+                        })?;
+                if l.slack_length <= 0.0 || l.slack_length.is_nan() {
+                    return Err(MusculoError::InvalidInput(format!(
+                        "ligament `{}`: slack length {} must be positive",
+                        l.name, l.slack_length
+                    )));
+                }
+                Ok(LigamentTerm {
+                    path: l.path,
+                    slack_length: l.slack_length,
+                    law,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let contacts = model
+            .contacts
+            .iter()
+            .filter(|c| c.applies_force)
+            .map(|c| ArticularContactModel::from_model(model, &c.name))
+            .collect::<Result<Vec<_>>>()?;
+        let contact_caches = contacts.iter().map(|c| c.new_cache()).collect();
+        // Cost parameters: by muscle name (the path's last element).
+        let mut desired_fn: Vec<Option<&crate::function::Function>> = vec![None; muscles.len()];
+        let mut weight_fn: Vec<Option<&crate::function::Function>> = vec![None; muscles.len()];
+        for p in &settings.cost_parameters {
+            let name = p.actuator.trim().rsplit('/').next().unwrap_or("");
+            let k = muscles
+                .iter()
+                .position(|&m| model.muscles[m].name == name)
+                .ok_or_else(|| {
+                    bad(format!(
+                        "cost parameter `{}`: `{name}` is not a muscle of the model",
+                        p.name
+                    ))
+                })?;
+            weight_fn[k] = Some(&p.weight);
+            desired_fn[k] = Some(&p.desired_activation);
+        }
+        // Coordinates: resampled, processed.
+        let mut traj = inputs.trajectory.clone();
+        if let Some(dt) = settings.time_step {
+            let file_dt = traj.time.get(1).map_or(dt, |t1| t1 - traj.time[0]);
+            if (file_dt - dt).abs() > 1e-9 * dt {
+                traj = resample(&traj, dt);
+            }
+        }
+        let processed = process_coordinates(&traj, settings.lowpass_filter_frequency)?;
+        let tol = 1e-9;
+        let frames: Vec<usize> = (0..traj.time.len())
+            .filter(|&i| {
+                traj.time[i] >= settings.start_time - tol
+                    && traj.time[i] <= settings.stop_time + tol
+            })
+            .collect();
+        if frames.is_empty() {
+            return Err(bad(format!(
+                "no coordinate frame between start_time {} and stop_time {} s",
+                settings.start_time, settings.stop_time
+            )));
+        }
+        let time: Vec<f64> = frames.iter().map(|&i| traj.time[i]).collect();
+        let desired = time
+            .iter()
+            .map(|&t| {
+                desired_fn
+                    .iter()
+                    .map(|f| f.map_or(0.0, |f| f.eval(t).0))
+                    .collect()
+            })
+            .collect();
+        let muscle_weight = time
+            .iter()
+            .map(|&t| {
+                weight_fn
+                    .iter()
+                    .zip(&volumes)
+                    .map(|(f, v)| 1e6 * f.map_or(1.0, |f| f.eval(t).0) * v / vmax)
+                    .collect()
+            })
+            .collect();
+        let scale = secondary
+            .iter()
+            .map(|&c| match model.coordinates[c].motion_type {
+                MotionType::Translational => 1e-3,
+                _ => 1.0,
+            })
+            .collect();
+        let ev = Evaluator {
+            model,
+            loads: inputs.loads.as_ref(),
+            n_primary: primary.len(),
+            cons,
+            damping: settings
+                .secondary_coordinates
+                .iter()
+                .map(|s| s.comak_damping)
+                .collect(),
+            secondary,
+            muscles,
+            muscle_force,
+            reserves,
+            ligaments,
+            path_coords,
+            contacts,
+            row_of,
+        };
+        Ok(Self {
+            ev,
+            processed,
+            time,
+            frames,
+            muscle_weight,
+            desired,
+            max_change: settings
+                .secondary_coordinates
+                .iter()
+                .map(|s| s.max_change)
+                .collect(),
+            scale,
+            reserve_row_owner,
+            settle_threshold: settings.settle.threshold,
+            settle: settings.settle.at_start,
+            options,
+            contact_caches,
+        })
+    }
+
+    /// Times of the frames to solve, s.
+    pub fn times(&self) -> &[f64] {
+        &self.time
+    }
+
+    /// The muscles' names (the activation unknowns, in order).
+    pub fn muscle_names(&self) -> Vec<String> {
+        self.ev
+            .muscles
+            .iter()
+            .map(|&m| self.ev.model.muscles[m].name.clone())
+            .collect()
+    }
+
+    /// The reserves' names (the coordinate actuators on primary or secondary coordinates).
+    pub fn reserve_names(&self) -> Vec<String> {
+        self.ev.reserves.iter().map(|r| r.name.clone()).collect()
+    }
+
+    /// The reserves.
+    pub fn reserves(&self) -> &[Reserve] {
+        &self.ev.reserves
+    }
+
+    /// Each muscle's maximum isometric force, N.
+    pub fn muscle_forces(&self) -> &[f64] {
+        &self.ev.muscle_force
+    }
+
+    /// The secondary coordinates (indices into the model's coordinates).
+    pub fn secondary_coordinates(&self) -> &[usize] {
+        &self.ev.secondary
+    }
+
+    /// The model.
+    pub fn model(&self) -> &'m Model {
+        self.ev.model
+    }
+
+    fn state(&self, k: usize, s_prev: &[f64], dynamic: bool) -> FrameState {
+        let i = self.frames[k];
+        FrameState {
+            time: self.time[k],
+            q: self.processed.q[i].clone(),
+            qd: self.processed.qd[i].clone(),
+            qdd: self.processed.qdd[i].clone(),
+            s_prev: s_prev.to_vec(),
+            dt: dynamic.then_some(self.processed.dt),
+            with_loads: dynamic,
+        }
+    }
+
+    /// The settle step at the first frame, from the coordinates file's secondary values.
+    ///
+    /// # Errors
+    /// Evaluation errors (a contact the contact crate refuses).
+    pub fn settle(&mut self) -> Result<SettleReport> {
+        let ns = self.ev.secondary.len();
+        let i0 = self.frames[0];
+        let mut s: Vec<f64> = self
+            .ev
+            .secondary
+            .iter()
+            .map(|&c| self.processed.q[i0][c])
+            .collect();
+        let st = self.state(0, &s, false);
+        let a = vec![SETTLE_ACTIVATION; self.ev.muscles.len()];
+        let u = vec![0.0; self.ev.reserves.len()];
+        let np = self.ev.n_primary;
+        let mut caches = std::mem::take(&mut self.contact_caches);
+        let out = (|| {
+            let mut it = 0;
+            loop {
+                let g = self.ev.geometry(&st, &s, &mut caches, true)?;
+                let r = self.ev.residual(&g, &a, &u);
+                let rs: Vec<f64> = r[np..].to_vec();
+                let res = rs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if it >= self.options.settle_iterations {
+                    return Ok(SettleReport {
+                        converged: false,
+                        iterations: it,
+                        residual_max: res,
+                        secondary: s,
+                    });
+                }
+                let j = self.ev.secondary_jacobian(&st, &s, &a, &g)?;
+                let mut k = faer::Mat::<f64>::zeros(ns, ns);
+                let mut b = faer::Mat::<f64>::zeros(ns, 1);
+                for r_ in 0..ns {
+                    for c in 0..ns {
+                        k[(r_, c)] = j[(np + r_, c)] * self.scale[c];
+                    }
+                    b[(r_, 0)] = -rs[r_];
+                }
+                use faer::linalg::solvers::Solve;
+                let x = k.partial_piv_lu().solve(&b);
+                let mut ds: Vec<f64> = (0..ns).map(|c| x[(c, 0)] * self.scale[c]).collect();
+                if ds.iter().any(|v| !v.is_finite()) {
+                    return Err(MusculoError::InvalidInput(
+                        "settle step: singular secondary Jacobian".into(),
+                    ));
+                }
+                // Trust region: at most 0.05 rad or 2 mm per step.
+                let big = ds
+                    .iter()
+                    .zip(&self.scale)
+                    .map(|(d, sc)| d.abs() / if *sc < 1.0 { 2e-3 } else { 0.05 })
+                    .fold(0.0, f64::max);
+                if big > 1.0 {
+                    ds.iter_mut().for_each(|d| *d /= big);
+                }
+                let step_max = ds.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                if res <= self.options.force_tolerance && step_max < self.settle_threshold {
+                    return Ok(SettleReport {
+                        converged: true,
+                        iterations: it,
+                        residual_max: res,
+                        secondary: s,
+                    });
+                }
+                // Backtracking on the residual's norm.
+                let norm0: f64 = rs.iter().map(|v| v * v).sum();
+                let mut alpha = 1.0;
+                let mut next = s.clone();
+                for _ in 0..12 {
+                    next = s.iter().zip(&ds).map(|(v, d)| v + alpha * d).collect();
+                    let g1 = self.ev.geometry(&st, &next, &mut caches, false)?;
+                    let r1 = self.ev.residual(&g1, &a, &u);
+                    let norm1: f64 = r1[np..].iter().map(|v| v * v).sum();
+                    if norm1 < (1.0 - 1e-4 * alpha) * norm0 {
+                        break;
+                    }
+                    alpha *= 0.5;
+                }
+                s = next;
+                it += 1;
+            }
+        })();
+        self.contact_caches = caches;
+        out
+    }
+
+    fn cost(&self, k: usize, a: &[f64], u: &[f64]) -> f64 {
+        let mut f = 0.0;
+        for (m, &am) in a.iter().enumerate() {
+            let d = am - self.desired[k][m];
+            f += self.muscle_weight[k][m] * d * d;
+        }
+        for (r, &ur) in self.ev.reserves.iter().zip(u) {
+            let v = ur * r.optimal_force;
+            f += 1000.0 * v * v;
+        }
+        f
+    }
+
+    /// Solves every frame, starting with the settle step when the settings ask for it.
+    /// `progress` is called after each frame with its index and the frame count.
+    ///
+    /// # Errors
+    /// Evaluation errors (a contact the contact crate refuses, a singular KKT system); frames
+    /// that do not converge are reported in their [`FrameSolution`], not as errors.
+    pub fn run(
+        &mut self,
+        mut progress: impl FnMut(usize, usize, &FrameSolution),
+    ) -> Result<(Option<SettleReport>, Vec<FrameSolution>)> {
+        let settle = if self.settle {
+            Some(self.settle()?)
+        } else {
+            None
+        };
+        let i0 = self.frames[0];
+        let s0 = match &settle {
+            Some(r) => r.secondary.clone(),
+            None => self
+                .ev
+                .secondary
+                .iter()
+                .map(|&c| self.processed.q[i0][c])
+                .collect(),
+        };
+        let n = self.ev.muscles.len() + self.ev.reserves.len() + self.ev.secondary.len();
+        let mut x = Iterate {
+            a: vec![SETTLE_ACTIVATION; self.ev.muscles.len()],
+            u: vec![0.0; self.ev.reserves.len()],
+            s: s0,
+            active: vec![Bound::Free; n],
+        };
+        let mut out = Vec::with_capacity(self.frames.len());
+        for k in 0..self.frames.len() {
+            let (sol, next) = self.solve_frame(k, x)?;
+            x = next;
+            progress(k, self.frames.len(), &sol);
+            out.push(sol);
+        }
+        Ok((settle, out))
+    }
+
+    /// One frame from `start` (the previous frame's solution: its secondary values are the
+    /// damping's reference and the centre of the `max_change` bounds).
+    fn solve_frame(&mut self, k: usize, start: Iterate) -> Result<(FrameSolution, Iterate)> {
+        let clock = Instant::now();
+        let ev = &self.ev;
+        let (nm, nr, ns) = (ev.muscles.len(), ev.reserves.len(), ev.secondary.len());
+        let n = nm + nr + ns;
+        let m = ev.rows();
+        let np = ev.n_primary;
+        let s_prev = start.s.clone();
+        let st = self.state(k, &s_prev, true);
+        // Bounds in internal units.
+        let mut lo = vec![0.0; n];
+        let mut hi = vec![1.0; n];
+        for (r, res) in ev.reserves.iter().enumerate() {
+            lo[nm + r] = res.control_range[0];
+            hi[nm + r] = res.control_range[1];
+        }
+        for j in 0..ns {
+            lo[nm + nr + j] = (s_prev[j] - self.max_change[j]) / self.scale[j];
+            hi[nm + nr + j] = (s_prev[j] + self.max_change[j]) / self.scale[j];
+        }
+        let mut x = start;
+        let mut caches = std::mem::take(&mut self.contact_caches);
+        let mut nu = 0.0f64;
+        let mut iterations = 0;
+        let mut unsettled_subproblems = 0;
+        let mut result = None;
+        let hess_a: Vec<f64> = self.muscle_weight[k].iter().map(|w| 2.0 * w).collect();
+        let rho_min = {
+            let mut v = hess_a.clone();
+            v.sort_by(f64::total_cmp);
+            1e-3 * v.get(v.len() / 2).copied().unwrap_or(1.0)
+        };
+        let mut rho = rho_min;
+        let mut g = self.ev.geometry(&st, &x.s, &mut caches, true)?;
+        loop {
+            let ev = &self.ev;
+            let r = ev.residual(&g, &x.a, &x.u);
+            let js = ev.secondary_jacobian(&st, &x.s, &x.a, &g)?;
+            let mut jac = DMatrix::zeros(m, n);
+            for row in 0..m {
+                for c in 0..nm {
+                    jac[(row, c)] = g.muscle_arms[(row, c)];
+                }
+                for c in 0..ns {
+                    jac[(row, nm + nr + c)] = js[(row, c)] * self.scale[c];
+                }
+            }
+            for (c, res) in ev.reserves.iter().enumerate() {
+                if let Some(row) = ev.row_of[res.coordinate] {
+                    jac[(row, nm + c)] = res.optimal_force;
+                }
+            }
+            let mut grad = vec![0.0; n];
+            let mut h = vec![rho; n];
+            for c in 0..nm {
+                grad[c] = hess_a[c] * (x.a[c] - self.desired[k][c]);
+                h[c] = hess_a[c];
+            }
+            for (c, res) in ev.reserves.iter().enumerate() {
+                let w = 2000.0 * res.optimal_force * res.optimal_force;
+                grad[nm + c] = w * x.u[c];
+                h[nm + c] = w;
+            }
+            let xv: Vec<f64> =
+                x.a.iter()
+                    .chain(&x.u)
+                    .copied()
+                    .chain(x.s.iter().zip(&self.scale).map(|(s, sc)| s / sc))
+                    .collect();
+            let dlo: Vec<f64> = lo.iter().zip(&xv).map(|(l, v)| l - v).collect();
+            let dhi: Vec<f64> = hi.iter().zip(&xv).map(|(u, v)| u - v).collect();
+            let b: Vec<f64> = r.iter().map(|v| -v).collect();
+            // A feasible start for the subproblem: the reserves take up the residual (each
+            // constrained coordinate has one, see `new`), nothing else moves.
+            let mut d0 = vec![0.0; n];
+            for (c, res) in ev.reserves.iter().enumerate() {
+                if let Some(row) = ev.row_of[res.coordinate]
+                    && self.reserve_row_owner[row] == Some(c)
+                {
+                    d0[nm + c] = b[row] / res.optimal_force;
+                }
+            }
+            let qp = qp::solve_primal(&h, &grad, &jac, &dlo, &dhi, &d0, 500).ok_or_else(|| {
+                MusculoError::InvalidInput(format!(
+                    "t {:.3} s: the KKT system is singular",
+                    self.time[k]
+                ))
+            })?;
+            if !qp.settled {
+                unsettled_subproblems += 1;
+            }
+            // First-order optimality at x, with least-squares multipliers on the variables
+            // off their bounds (independent of the subproblem's step and proximal term).
+            let (kkt, _) = kkt_residual(&grad, &jac, &xv, &lo, &hi);
+            let prim = r[..np].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let sec = r[np..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            let converged = prim <= self.options.force_tolerance
+                && sec <= self.options.force_tolerance
+                && kkt <= self.options.optimality_tolerance;
+            if converged || iterations >= self.options.max_iterations {
+                result = Some((converged, kkt, prim, sec));
+                x.active = qp.active.clone();
+            }
+            if result.is_some() {
+                break;
+            }
+            // l1 merit line search.
+            nu = nu.max(1.5 * qp.lambda.iter().fold(0.0f64, |a, v| a.max(v.abs())));
+            let r1: f64 = r.iter().map(|v| v.abs()).sum();
+            let phi0 = self.cost(k, &x.a, &x.u) + nu * r1;
+            let dphi = grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum::<f64>() - nu * r1;
+            let mut alpha = 1.0;
+            let mut accepted = None;
+            for _ in 0..16 {
+                let xt = self.step(&x, &qp.d, alpha, nm, nr);
+                let gt = self.ev.geometry(&st, &xt.s, &mut caches, false)?;
+                let rt = self.ev.residual(&gt, &xt.a, &xt.u);
+                let phi = self.cost(k, &xt.a, &xt.u) + nu * rt.iter().map(|v| v.abs()).sum::<f64>();
+                if phi <= phi0 + 1e-4 * alpha * dphi.min(0.0) {
+                    accepted = Some(xt);
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            // The proximal weight adapts as a trust region: up when the linearisation
+            // overshoots, back down when full steps are accepted.
+            if alpha < 1.0 {
+                rho *= 10.0;
+            } else {
+                rho = (rho / 4.0).max(rho_min);
+            }
+            if rho > 1e4 * rho_min {
+                rho = 1e4 * rho_min;
+            }
+            let mut next = accepted.unwrap_or_else(|| self.step(&x, &qp.d, alpha, nm, nr));
+            next.active = qp.active.clone();
+            x = next;
+            iterations += 1;
+            g = self.ev.geometry(&st, &x.s, &mut caches, true)?;
+        }
+        self.contact_caches = caches;
+        let (converged, kkt_residual, prim, sec) =
+            result.unwrap_or((false, f64::NAN, f64::NAN, f64::NAN));
+        let ev = &self.ev;
+        let (mut q, mut qd, mut qdd) = (st.q.clone(), st.qd.clone(), st.qdd.clone());
+        for (j, &c) in ev.secondary.iter().enumerate() {
+            q[c] = x.s[j];
+            qd[c] = (x.s[j] - s_prev[j]) / self.processed.dt;
+            qdd[c] = 0.0;
+        }
+        let contacts = ev
+            .contacts
+            .iter()
+            .zip(&g.contact)
+            .map(|(p, c)| summarize_contact(p, &c.forces))
+            .collect();
+        let reserve_max = ev
+            .reserves
+            .iter()
+            .zip(&x.u)
+            .map(|(r, u)| (u * r.optimal_force).abs())
+            .fold(0.0, f64::max);
+        let sol = FrameSolution {
+            time: self.time[k],
+            converged,
+            iterations,
+            kkt_residual,
+            primary_residual_max: prim,
+            secondary_residual_max: sec,
+            reserve_max,
+            unsettled_subproblems,
+            activations: x.a.clone(),
+            reserve_controls: x.u.clone(),
+            q,
+            qd,
+            qdd,
+            contacts,
+            seconds: clock.elapsed().as_secs_f64(),
+        };
+        Ok((sol, x))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn step(&self, x: &Iterate, d: &[f64], alpha: f64, nm: usize, nr: usize) -> Iterate {
+        Iterate {
+            a: x.a.iter().zip(d).map(|(v, d)| v + alpha * d).collect(),
+            u: x.u
+                .iter()
+                .zip(&d[nm..])
+                .map(|(v, d)| v + alpha * d)
+                .collect(),
+            s: x.s
+                .iter()
+                .zip(&d[nm + nr..])
+                .zip(&self.scale)
+                .map(|((v, d), sc)| v + alpha * d * sc)
+                .collect(),
+            active: x.active.clone(),
+        }
+    }
+
+    /// The geometry (for tests: the residual at a solution, independent of the solver's own
+    /// bookkeeping).
+    #[doc(hidden)]
+    pub fn residual_at(
+        &mut self,
+        k: usize,
+        s_prev: &[f64],
+        sol: &FrameSolution,
+    ) -> Result<Vec<f64>> {
+        let st = self.state(k, s_prev, true);
+        let s: Vec<f64> = self.ev.secondary.iter().map(|&c| sol.q[c]).collect();
+        let mut caches: Vec<CartilageCache> =
+            self.ev.contacts.iter().map(|c| c.new_cache()).collect();
+        let g: Geometry = self.ev.geometry(&st, &s, &mut caches, false)?;
+        Ok(self
+            .ev
+            .residual(&g, &sol.activations, &sol.reserve_controls))
+    }
+}
+
+/// The first-order optimality residual at `x`: with the variables off their bounds free, the
+/// least-squares multipliers `lambda = argmin |g_F + J_F^T lambda|`, then the largest entry of
+/// the projected gradient of the Lagrangian (free: `|z|`; at a lower bound: `max(-z, 0)`; at an
+/// upper bound: `max(z, 0)`), relative to `max(1, |g|_inf)`. Returns it and the variable where
+/// it is largest.
+pub(crate) fn kkt_residual(
+    grad: &[f64],
+    jac: &DMatrix<f64>,
+    x: &[f64],
+    lo: &[f64],
+    hi: &[f64],
+) -> (f64, usize) {
+    let n = grad.len();
+    let m = jac.nrows();
+    let at_lo = |i: usize| x[i] - lo[i] <= 1e-10 * (1.0 + lo[i].abs());
+    let at_hi = |i: usize| hi[i] - x[i] <= 1e-10 * (1.0 + hi[i].abs());
+    let free: Vec<usize> = (0..n).filter(|&i| !at_lo(i) && !at_hi(i)).collect();
+    let mut a = faer::Mat::<f64>::zeros(m, m);
+    let mut b = faer::Mat::<f64>::zeros(m, 1);
+    for r in 0..m {
+        for c in 0..m {
+            a[(r, c)] = free.iter().map(|&i| jac[(r, i)] * jac[(c, i)]).sum();
+        }
+        b[(r, 0)] = -free.iter().map(|&i| jac[(r, i)] * grad[i]).sum::<f64>();
+    }
+    use faer::linalg::solvers::Solve;
+    let lambda = a.partial_piv_lu().solve(&b);
+    let gscale = grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let mut worst = (0.0, 0);
+    for i in 0..n {
+        let z = grad[i] + (0..m).map(|r| jac[(r, i)] * lambda[(r, 0)]).sum::<f64>();
+        let v = if at_lo(i) && !at_hi(i) {
+            (-z).max(0.0)
+        } else if at_hi(i) && !at_lo(i) {
+            z.max(0.0)
+        } else if at_lo(i) && at_hi(i) {
+            0.0
+        } else {
+            z.abs()
+        };
+        let v = if v.is_finite() {
+            v / gscale
+        } else {
+            f64::INFINITY
+        };
+        if v > worst.0 || !v.is_finite() {
+            worst = (v, i);
+        }
+    }
+    worst
+}
