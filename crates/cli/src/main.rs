@@ -38,6 +38,10 @@ enum Command {
     Simulate(cmd::simulate::Args),
     /// OpenSim musculoskeletal models: info, path lengths and moment arms (m, rad, N).
     Model(cmd::model::Args),
+    /// COMAK on an OpenSim-JAM COMAKTool settings file: muscles, ligaments, contact and the
+    /// secondary knee coordinates per frame (SI, OpenSim-JAM's column names).
+    #[command(allow_negative_numbers = true)]
+    Comak(cmd::comak::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -50,6 +54,7 @@ fn main() -> std::process::ExitCode {
         Command::Ligament(args) => cmd::ligament::run(args),
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Model(args) => cmd::model::run(args),
+        Command::Comak(args) => cmd::comak::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

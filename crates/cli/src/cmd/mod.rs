@@ -1,5 +1,6 @@
 //! One module per subcommand; each only wires library crates together.
 
+pub mod comak;
 pub mod contact;
 pub mod filter;
 pub mod input;

@@ -1,0 +1,330 @@
+//! `arthro comak --settings comak_settings.xml`: OpenSim-JAM's COMAK setup run unchanged
+//! through arthro-musculo's COMAK solver; results as OpenSim-JAM names them, plus a
+//! convergence and a contact table.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use arthro_data::{StorageHeader, Trial, write_storage};
+use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
+use arthro_musculo::comak_settings::ComakSettings;
+use arthro_musculo::motion::sto_header;
+use clap::Parser;
+use indicatif::{ProgressBar, ProgressStyle};
+
+/// Arguments of `arthro comak`.
+#[derive(Parser, Debug)]
+pub struct Args {
+    /// OpenSim-JAM `COMAKTool` settings file (relative paths in it are relative to it).
+    #[arg(long)]
+    pub settings: PathBuf,
+    /// Results directory (default: the settings' `results_directory`).
+    #[arg(long)]
+    pub results_dir: Option<PathBuf>,
+    /// Largest solver iterations per frame (default: the settings' `max_iterations`).
+    #[arg(long)]
+    pub max_iterations: Option<u32>,
+    /// First time (s; default: the settings' `start_time`).
+    #[arg(long)]
+    pub start: Option<f64>,
+    /// Last time (s; default: the settings' `stop_time`).
+    #[arg(long)]
+    pub stop: Option<f64>,
+    /// No progress bar.
+    #[arg(long)]
+    pub no_progress: bool,
+}
+
+/// The header of every output: arthro's version, the commit when the build knew it, the
+/// settings file and the model.
+fn header(name: &str, settings: &ComakSettings) -> StorageHeader {
+    let mut h = sto_header(name);
+    h.extra.push((
+        "arthro_version".into(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    ));
+    h.extra.push((
+        "arthro_git_commit".into(),
+        option_env!("ARTHRO_GIT_COMMIT")
+            .unwrap_or("unknown")
+            .to_string(),
+    ));
+    h.extra
+        .push(("settings_file".into(), settings.file.display().to_string()));
+    h.extra.push((
+        "model_file".into(),
+        settings.model_file.display().to_string(),
+    ));
+    h
+}
+
+fn write(
+    dir: &Path,
+    prefix: &str,
+    what: &str,
+    settings: &ComakSettings,
+    trial: &Trial,
+) -> anyhow::Result<()> {
+    let path = dir.join(format!("{prefix}_{what}.sto"));
+    write_storage(&path, &header(what, settings), trial)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Runs the command.
+///
+/// # Errors
+/// Unreadable or invalid settings, model, coordinates, loads or force set; an output that
+/// cannot be written; and, after the outputs are written, frames that did not converge.
+pub fn run(args: Args) -> anyhow::Result<()> {
+    let mut settings = ComakSettings::read(&args.settings)?;
+    if let Some(t) = args.start {
+        settings.start_time = t;
+    }
+    if let Some(t) = args.stop {
+        settings.stop_time = t;
+    }
+    for (e, line) in &settings.not_understood {
+        eprintln!(
+            "arthro comak: note: {}:{line}: <{e}> is not used",
+            settings.file.display()
+        );
+    }
+    let inputs = ComakInputs::read(&settings)?;
+    let mut options = ComakOptions::from_settings(&settings);
+    if let Some(n) = args.max_iterations {
+        options.max_iterations = n.max(1);
+    }
+    let mut problem = ComakProblem::new(&inputs, &settings, options)?;
+    let n = problem.times().len();
+    let bar = if args.no_progress {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new(n as u64)
+    };
+    if let Ok(style) =
+        ProgressStyle::with_template("comak [{elapsed_precise}] {bar:40} {pos}/{len} frames {msg}")
+    {
+        bar.set_style(style);
+    }
+    let (settle, frames) = problem.run(|_, _, s: &FrameSolution| {
+        bar.set_message(format!("t {:.2} s", s.time));
+        bar.inc(1);
+    })?;
+    bar.finish_and_clear();
+    if let Some(s) = &settle {
+        eprintln!(
+            "arthro comak: settle step: {} after {} iterations, largest secondary residual {:.2e}",
+            if s.converged {
+                "converged"
+            } else {
+                "NOT converged"
+            },
+            s.iterations,
+            s.residual_max
+        );
+    }
+    let dir = args
+        .results_dir
+        .clone()
+        .unwrap_or_else(|| settings.results_directory.clone());
+    std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    let prefix = settings.results_prefix.clone();
+    let time: Vec<f64> = frames.iter().map(|f| f.time).collect();
+    let model = problem.model();
+
+    // Activations and forces, OpenSim-JAM's `/forceset/<name>` columns.
+    let mut act = Trial::new(time.clone())?;
+    let mut force = Trial::new(time.clone())?;
+    for (m, (name, fmax)) in problem
+        .muscle_names()
+        .iter()
+        .zip(problem.muscle_forces())
+        .enumerate()
+    {
+        let col = format!("/forceset/{name}");
+        act.push_channel(
+            col.clone(),
+            "",
+            frames.iter().map(|f| f.activations[m]).collect(),
+        )?;
+        force.push_channel(
+            col,
+            "N",
+            frames.iter().map(|f| f.activations[m] * fmax).collect(),
+        )?;
+    }
+    for (r, res) in problem.reserves().iter().enumerate() {
+        let col = format!("/forceset/{}", res.name);
+        act.push_channel(
+            col.clone(),
+            "",
+            frames.iter().map(|f| f.reserve_controls[r]).collect(),
+        )?;
+        force.push_channel(
+            col,
+            "",
+            frames
+                .iter()
+                .map(|f| f.reserve_controls[r] * res.optimal_force)
+                .collect(),
+        )?;
+    }
+    write(&dir, &prefix, "activation", &settings, &act)?;
+    write(&dir, &prefix, "force", &settings, &force)?;
+
+    // Kinematics, `/jointset/<joint>/<coordinate>/value|speed|acc` (radians, metres).
+    let mut kin = Trial::new(time.clone())?;
+    for (c, coord) in model.coordinates.iter().enumerate() {
+        kin.push_channel(
+            format!("{}/value", coord.path),
+            "",
+            frames.iter().map(|f| f.q[c]).collect(),
+        )?;
+        kin.push_channel(
+            format!("{}/speed", coord.path),
+            "",
+            frames.iter().map(|f| f.qd[c]).collect(),
+        )?;
+        kin.push_channel(
+            format!("{}/acc", coord.path),
+            "",
+            frames.iter().map(|f| f.qdd[c]).collect(),
+        )?;
+    }
+    write(&dir, &prefix, "kinematics", &settings, &kin)?;
+
+    // Convergence.
+    let mut conv = Trial::new(time.clone())?;
+    let col = |t: &mut Trial, name: &str, unit: &str, v: Vec<f64>| t.push_channel(name, unit, v);
+    col(
+        &mut conv,
+        "converged",
+        "",
+        frames
+            .iter()
+            .map(|f| if f.converged { 1.0 } else { 0.0 })
+            .collect(),
+    )?;
+    col(
+        &mut conv,
+        "iterations",
+        "",
+        frames.iter().map(|f| f64::from(f.iterations)).collect(),
+    )?;
+    col(
+        &mut conv,
+        "kkt_residual",
+        "",
+        frames.iter().map(|f| f.kkt_residual).collect(),
+    )?;
+    col(
+        &mut conv,
+        "primary_residual_max",
+        "N or N*m",
+        frames.iter().map(|f| f.primary_residual_max).collect(),
+    )?;
+    col(
+        &mut conv,
+        "secondary_residual_max",
+        "N or N*m",
+        frames.iter().map(|f| f.secondary_residual_max).collect(),
+    )?;
+    col(
+        &mut conv,
+        "reserve_max",
+        "N or N*m",
+        frames.iter().map(|f| f.reserve_max).collect(),
+    )?;
+    col(
+        &mut conv,
+        "seconds",
+        "s",
+        frames.iter().map(|f| f.seconds).collect(),
+    )?;
+    write(&dir, &prefix, "convergence", &settings, &conv)?;
+
+    // Contact: per pair, `<pair>_` columns with the unit as a suffix.
+    let mut cont = Trial::new(time.clone())?;
+    let npairs = frames.first().map_or(0, |f| f.contacts.len());
+    for p in 0..npairs {
+        let name = &frames[0].contacts[p].name;
+        let pre = name.strip_suffix("_contact").unwrap_or(name).to_string();
+        let axes = ["x", "y", "z"];
+        for (a, ax) in axes.iter().enumerate() {
+            col(
+                &mut cont,
+                &format!("{pre}_force_{ax}_N"),
+                "N",
+                frames.iter().map(|f| f.contacts[p].force[a]).collect(),
+            )?;
+        }
+        for side in ["medial", "lateral"] {
+            for (a, ax) in axes.iter().enumerate() {
+                col(
+                    &mut cont,
+                    &format!("{pre}_{side}_force_{ax}_N"),
+                    "N",
+                    frames
+                        .iter()
+                        .map(|f| {
+                            let c = &f.contacts[p];
+                            if side == "medial" {
+                                c.medial_force[a]
+                            } else {
+                                c.lateral_force[a]
+                            }
+                        })
+                        .collect(),
+                )?;
+            }
+        }
+        for (a, ax) in axes.iter().enumerate() {
+            col(
+                &mut cont,
+                &format!("{pre}_cop_{ax}_m"),
+                "m",
+                frames
+                    .iter()
+                    .map(|f| f.contacts[p].centre_of_pressure.map_or(f64::NAN, |c| c[a]))
+                    .collect(),
+            )?;
+        }
+        col(
+            &mut cont,
+            &format!("{pre}_peak_pressure_MPa"),
+            "MPa",
+            frames
+                .iter()
+                .map(|f| f.contacts[p].peak_pressure * 1e-6)
+                .collect(),
+        )?;
+        col(
+            &mut cont,
+            &format!("{pre}_area_mm2"),
+            "mm^2",
+            frames.iter().map(|f| f.contacts[p].area * 1e6).collect(),
+        )?;
+    }
+    write(&dir, &prefix, "contact", &settings, &cont)?;
+
+    let failed: Vec<&FrameSolution> = frames.iter().filter(|f| !f.converged).collect();
+    let total: f64 = frames.iter().map(|f| f.seconds).sum();
+    eprintln!(
+        "arthro comak: {} of {} frames converged in {:.1} s ({:.3} s per frame); results in {}",
+        frames.len() - failed.len(),
+        frames.len(),
+        total,
+        total / frames.len().max(1) as f64,
+        dir.display()
+    );
+    if !failed.is_empty() {
+        let times: Vec<String> = failed.iter().map(|f| format!("{:.3}", f.time)).collect();
+        anyhow::bail!(
+            "{} frame(s) did not converge (t = {} s): see {}_convergence.sto",
+            failed.len(),
+            times.join(", "),
+            prefix
+        );
+    }
+    Ok(())
+}
