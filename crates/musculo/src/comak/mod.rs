@@ -47,6 +47,15 @@
 //! below [`ComakOptions::force_tolerance`] and the first-order optimality (KKT) residual below
 //! [`ComakOptions::optimality_tolerance`]; every frame reports both, its iterations and its
 //! largest reserve, converged or not.
+//!
+//! Why the default optimality tolerance is 1e-3 and not tighter: on the walking example, frames
+//! whose force residuals reach 1e-8 N see their optimality residual stall between 1e-4 and
+//! 3e-4, largest on the patellofemoral translation `pf_ty_r` while the patella is in light
+//! contact (about 10 N), with the line search refusing the subproblem's steps. Our reading (not
+//! proven): the elastic-foundation wrench is smooth only between triangles entering and leaving
+//! contact, so the gradient of the reduced cost in the secondary coordinates jumps by about one
+//! triangle's stiffness there, and a stationary point in the smooth sense need not exist.
+//! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
 
 pub mod eval;
 mod qp;
