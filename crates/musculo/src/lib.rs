@@ -2,7 +2,8 @@
 //! velocities, accelerations, point Jacobians), muscle and ligament path lengths and moment arms,
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
 //! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
-//! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact).
+//! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact), and a COMAK-class
+//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame).
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
 //! of arthro works in millimetres, and the conversion happens where this crate hands geometry to

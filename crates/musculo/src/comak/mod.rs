@@ -37,7 +37,7 @@
 //! moment arms' own change with the secondary coordinates, i.e. the second derivative of a
 //! wrapped path's length, and the change of the inverse-dynamics forces by central differences
 //! of exact first derivatives), the quadratic subproblem with the bounds is solved by a
-//! primal-dual active-set method whose KKT systems faer factorises ([`qp`]), and the step is
+//! primal active-set method whose KKT systems faer factorises (`qp.rs`), and the step is
 //! accepted by an l1 merit line search. The cost's Hessian is exact (diagonal); the constraint
 //! curvature's share of the Lagrangian's Hessian is replaced by a small proximal term on the
 //! secondary coordinates, which changes the path to the solution, not the solution. A frame
