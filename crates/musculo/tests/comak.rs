@@ -1,12 +1,71 @@
 //! The COMAK solver on lenhart2015's walking trial (OpenSim-JAM's example settings,
 //! `data/lenhart2015/walking_comak_settings.xml`): a few frames from the start of the window,
-//! each converged to the stated tolerances, the residuals re-checked independently of the
-//! solver's own bookkeeping.
+//! each converged to the stated tolerances; the residual and the solver's secondary Jacobian
+//! re-checked against a residual assembled here from the crate's public pieces (not the
+//! solver's evaluation code) and its central differences.
 
 mod common;
 
-use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem};
+use arthro_musculo::Kinematics;
+use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
 use arthro_musculo::comak_settings::ComakSettings;
+use arthro_musculo::contact::ArticularContactModel;
+use arthro_musculo::inverse_dynamics::{generalized_forces, passive_generalized_forces};
+use arthro_musculo::path::{OpenSimWrapping, length_and_moment_arms};
+
+/// The equations of motion's residual at a reported frame, assembled here from the crate's
+/// public pieces (inverse dynamics, its passive forces, the contact models, path moment arms),
+/// not from the solver's evaluation code: per primary and secondary coordinate (N or N m).
+struct Check<'a> {
+    inputs: &'a ComakInputs,
+    contacts: Vec<ArticularContactModel>,
+    cons: Vec<usize>,
+    secondary: Vec<usize>,
+    damping: Vec<f64>,
+    muscles: Vec<usize>,
+    reserves: Vec<(usize, f64)>,
+}
+
+impl Check<'_> {
+    /// `x` = activations, reserve controls, secondary values; `f` gives the rest of the state.
+    fn residual(&self, f: &FrameSolution, x: &[f64], s_prev: &[f64], dt: f64) -> Vec<f64> {
+        let model = &self.inputs.model;
+        let (nm, nr) = (self.muscles.len(), self.reserves.len());
+        let (mut q, mut qd, qdd) = (f.q.clone(), f.qd.clone(), f.qdd.clone());
+        for (k, &c) in self.secondary.iter().enumerate() {
+            q[c] = x[nm + nr + k];
+            qd[c] = (q[c] - s_prev[k]) / dt;
+        }
+        let kin = Kinematics::new(model, &q).unwrap();
+        let loads = self.inputs.loads.as_ref().unwrap().at(f.time, &kin);
+        let tau = generalized_forces(&kin, &qd, &qdd, &loads);
+        let passive = passive_generalized_forces(&kin, &qd).unwrap();
+        let mut r: Vec<f64> = self.cons.iter().map(|&c| passive[c] - tau[c]).collect();
+        for pair in &self.contacts {
+            let g = pair.evaluate(&kin, &mut pair.new_cache()).unwrap();
+            for (i, &c) in self.cons.iter().enumerate() {
+                r[i] += g.generalized_forces[c];
+            }
+        }
+        for (k, &m) in self.muscles.iter().enumerate() {
+            let mus = &model.muscles[m];
+            let (_, arms) =
+                length_and_moment_arms(&kin, &model.paths[mus.path], &self.cons, &OpenSimWrapping);
+            for i in 0..r.len() {
+                r[i] += x[k] * mus.max_isometric_force * arms[i];
+            }
+        }
+        for (k, &(c, fo)) in self.reserves.iter().enumerate() {
+            let i = self.cons.iter().position(|&cc| cc == c).unwrap();
+            r[i] += x[nm + k] * fo;
+        }
+        for (k, &c) in self.secondary.iter().enumerate() {
+            let i = self.cons.iter().position(|&cc| cc == c).unwrap();
+            r[i] -= self.damping[k] * (q[c] - s_prev[k]) / dt;
+        }
+        r
+    }
+}
 
 #[test]
 fn walking_frames_converge() {
@@ -29,6 +88,36 @@ fn walking_frames_converge() {
     let options = ComakOptions::from_settings(&settings);
     let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
     let settle = problem.settle().unwrap();
+    let model = &inputs.model;
+    let reserves = problem
+        .reserves()
+        .iter()
+        .map(|r| (r.coordinate, r.optimal_force))
+        .collect();
+    let cons: Vec<usize> = settings
+        .primary_coordinates
+        .iter()
+        .chain(settings.secondary_coordinates.iter().map(|s| &s.coordinate))
+        .map(|n| model.coordinate_index(n).unwrap())
+        .collect();
+    let check = Check {
+        inputs: &inputs,
+        contacts: ["tf_contact", "pf_contact"]
+            .iter()
+            .map(|n| ArticularContactModel::from_model(model, n).unwrap())
+            .collect(),
+        secondary: problem.secondary_coordinates().to_vec(),
+        cons,
+        damping: settings
+            .secondary_coordinates
+            .iter()
+            .map(|s| s.comak_damping)
+            .collect(),
+        muscles: (0..model.muscles.len())
+            .filter(|&m| model.muscles[m].applies_force)
+            .collect(),
+        reserves,
+    };
     println!("settle: {settle:?}");
     let (_, sols) = problem
         .run(|k, n, s| {
@@ -69,17 +158,55 @@ fn walking_frames_converge() {
             assert!((s.q[c] - prev[k]).abs() <= 0.05 + 1e-12);
         }
         prev = secondary.iter().map(|&c| s.q[c]).collect();
-        // Independently of the solver's bookkeeping: the residual recomputed from the
-        // reported activations, reserves and pose.
+        // Independently of the solver's evaluation code: the residual assembled from the
+        // crate's public pieces at the reported activations, reserves and pose, and first-order
+        // optimality with its Jacobian by central differences.
         let k = problem.times().iter().position(|t| *t == s.time).unwrap();
         let prev_s: Vec<f64> = if k == 0 {
             settle.secondary.clone()
         } else {
             secondary.iter().map(|&c| sols[k - 1].q[c]).collect()
         };
-        let r = problem.residual_at(k, &prev_s, s).unwrap();
+        let x: Vec<f64> = s
+            .activations
+            .iter()
+            .chain(&s.reserve_controls)
+            .copied()
+            .chain(secondary.iter().map(|&c| s.q[c]))
+            .collect();
+        let r = check.residual(s, &x, &prev_s, 0.01);
         let worst = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(worst <= 1e-3, "t {}: recomputed residual {worst}", s.time);
+        // The solver's secondary Jacobian against central differences of the independent
+        // residual, column by column relative to the column's largest entry.
+        let js = problem.secondary_jacobian_at(k, &prev_s, s).unwrap();
+        let (nm, nr) = (s.activations.len(), s.reserve_controls.len());
+        for j in 0..js.ncols() {
+            let h = 1e-7;
+            let (mut xp, mut xm) = (x.clone(), x.clone());
+            xp[nm + nr + j] += h;
+            xm[nm + nr + j] -= h;
+            let rp = check.residual(s, &xp, &prev_s, 0.01);
+            let rm = check.residual(s, &xm, &prev_s, 0.01);
+            let fd: Vec<f64> = rp
+                .iter()
+                .zip(&rm)
+                .map(|(a, b)| (a - b) / (2.0 * h))
+                .collect();
+            let err = (0..fd.len())
+                .map(|r| (fd[r] - js[(r, j)]).abs())
+                .fold(0.0, f64::max);
+            let scale = fd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            println!(
+                "t {}: dR/ds column {j}: |fd - J| {err:.2e} of {scale:.2e}",
+                s.time
+            );
+            assert!(
+                err <= 2e-3 * scale,
+                "t {} column {j}: {err} of {scale}",
+                s.time
+            );
+        }
         // Stance: the tibiofemoral contact carries load, below five body weights (62 kg).
         let f = s.contacts[0].force.norm();
         assert!(

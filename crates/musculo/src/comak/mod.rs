@@ -76,7 +76,7 @@ use crate::kinematics::Kinematics;
 use crate::model::{Model, MotionType};
 use crate::motion::CoordinateTrajectory;
 pub use eval::Reserve;
-use eval::{Evaluator, FrameState, Geometry, LigamentTerm};
+use eval::{Evaluator, FrameState, LigamentTerm};
 use qp::Bound;
 
 /// COMAK's muscle specific tension for the volumes, Pa.
@@ -1059,6 +1059,23 @@ impl<'m> ComakProblem<'m> {
         Ok((sol, x))
     }
 
+    /// The solver's secondary Jacobian `dR/ds` (rows x secondaries) at a reported frame (for
+    /// tests that compare it with central differences of an independent residual).
+    #[doc(hidden)]
+    pub fn secondary_jacobian_at(
+        &mut self,
+        k: usize,
+        s_prev: &[f64],
+        sol: &FrameSolution,
+    ) -> Result<DMatrix<f64>> {
+        let st = self.state(k, s_prev, true);
+        let s: Vec<f64> = self.ev.secondary.iter().map(|&c| sol.q[c]).collect();
+        let mut caches: Vec<CartilageCache> =
+            self.ev.contacts.iter().map(|c| c.new_cache()).collect();
+        let g = self.ev.geometry(&st, &s, &mut caches, true)?;
+        self.ev.secondary_jacobian(&st, &s, &sol.activations, &g)
+    }
+
     #[allow(clippy::too_many_arguments)]
     fn step(&self, x: &Iterate, d: &[f64], alpha: f64, nm: usize, nr: usize) -> Iterate {
         Iterate {
@@ -1076,25 +1093,6 @@ impl<'m> ComakProblem<'m> {
                 .collect(),
             active: x.active.clone(),
         }
-    }
-
-    /// The geometry (for tests: the residual at a solution, independent of the solver's own
-    /// bookkeeping).
-    #[doc(hidden)]
-    pub fn residual_at(
-        &mut self,
-        k: usize,
-        s_prev: &[f64],
-        sol: &FrameSolution,
-    ) -> Result<Vec<f64>> {
-        let st = self.state(k, s_prev, true);
-        let s: Vec<f64> = self.ev.secondary.iter().map(|&c| sol.q[c]).collect();
-        let mut caches: Vec<CartilageCache> =
-            self.ev.contacts.iter().map(|c| c.new_cache()).collect();
-        let g: Geometry = self.ev.geometry(&st, &s, &mut caches, false)?;
-        Ok(self
-            .ev
-            .residual(&g, &sol.activations, &sol.reserve_controls))
     }
 }
 
