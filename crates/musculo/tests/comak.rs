@@ -1,8 +1,8 @@
 //! The COMAK solver on lenhart2015's walking trial (OpenSim-JAM's example settings,
 //! `data/lenhart2015/walking_comak_settings.xml`): a few frames from the start of the window,
-//! each converged to the stated tolerances; the residual and the solver's secondary Jacobian
-//! re-checked against a residual assembled here from the crate's public pieces (not the
-//! solver's evaluation code) and its central differences.
+//! each converged to the stated tolerances; the residual, the solver's secondary Jacobian and
+//! first-order optimality (KKT) re-checked against a residual assembled here from the crate's
+//! public pieces (not the solver's evaluation code) and its central differences.
 
 mod common;
 
@@ -207,6 +207,7 @@ fn walking_frames_converge() {
                 s.time
             );
         }
+        kkt_check(&check, s, &x, &prev_s);
         // Stance: the tibiofemoral contact carries load, below five body weights (62 kg).
         let f = s.contacts[0].force.norm();
         assert!(
@@ -215,4 +216,119 @@ fn walking_frames_converge() {
             s.time
         );
     }
+}
+
+/// First-order optimality at a reported frame, from the cost as OpenSim-JAM's `COMAKTarget`
+/// defines it (`1e6 V |a|^2`, `V = l_opt F_max` normalised by the largest; `1000 |u F|^2`) and
+/// the Jacobian of [`Check::residual`] by central differences, the secondary translations in
+/// millimetres: with least-squares multipliers over the variables off their bounds, the
+/// projected gradient of the Lagrangian relative to the cost gradient's largest entry.
+fn kkt_check(check: &Check, f: &FrameSolution, x: &[f64], s_prev: &[f64]) {
+    let model = &check.inputs.model;
+    let (nm, nr, ns) = (
+        check.muscles.len(),
+        check.reserves.len(),
+        check.secondary.len(),
+    );
+    let n = nm + nr + ns;
+    let vols: Vec<f64> = check
+        .muscles
+        .iter()
+        .map(|&m| model.muscles[m].optimal_fiber_length * model.muscles[m].max_isometric_force)
+        .collect();
+    let vmax = vols.iter().copied().fold(0.0, f64::max);
+    let mut grad = vec![0.0; n];
+    for m in 0..nm {
+        grad[m] = 2.0 * 1e6 * vols[m] / vmax * x[m];
+    }
+    for (k, &(_, fo)) in check.reserves.iter().enumerate() {
+        grad[nm + k] = 2000.0 * fo * fo * x[nm + k];
+    }
+    let unit: Vec<f64> = (0..n)
+        .map(|i| {
+            if i >= nm + nr
+                && model.coordinates[check.secondary[i - nm - nr]].motion_type
+                    == arthro_musculo::model::MotionType::Translational
+            {
+                1e-3
+            } else {
+                1.0
+            }
+        })
+        .collect();
+    let rows = check.cons.len();
+    let mut jac = vec![vec![0.0; n]; rows];
+    for i in 0..n {
+        let h = if i < nm + nr { 1e-4 } else { 1e-7 };
+        let (mut xp, mut xm) = (x.to_vec(), x.to_vec());
+        xp[i] += h;
+        xm[i] -= h;
+        let rp = check.residual(f, &xp, s_prev, 0.01);
+        let rm = check.residual(f, &xm, s_prev, 0.01);
+        for r in 0..rows {
+            jac[r][i] = (rp[r] - rm[r]) / (2.0 * h) * unit[i];
+        }
+    }
+    let free: Vec<usize> = (0..n)
+        .filter(|&i| {
+            if i < nm {
+                x[i] > 1e-10 && x[i] < 1.0 - 1e-10
+            } else if i < nm + nr {
+                true
+            } else {
+                (x[i] - s_prev[i - nm - nr]).abs() < 0.05 - 1e-10
+            }
+        })
+        .collect();
+    let mut a = vec![vec![0.0; rows + 1]; rows];
+    for r in 0..rows {
+        for c in 0..rows {
+            a[r][c] = free.iter().map(|&i| jac[r][i] * jac[c][i]).sum();
+        }
+        a[r][rows] = -free.iter().map(|&i| jac[r][i] * grad[i]).sum::<f64>();
+    }
+    for p in 0..rows {
+        let piv = (p..rows)
+            .max_by(|&i, &j| a[i][p].abs().total_cmp(&a[j][p].abs()))
+            .unwrap();
+        a.swap(p, piv);
+        let prow = a[p].clone();
+        for (r, row) in a.iter_mut().enumerate() {
+            if r != p {
+                let fct = row[p] / prow[p];
+                for (v, pv) in row.iter_mut().zip(&prow).skip(p) {
+                    *v -= fct * pv;
+                }
+            }
+        }
+    }
+    let lambda: Vec<f64> = (0..rows).map(|r| a[r][rows] / a[r][r]).collect();
+    let gscale = grad.iter().fold(1.0f64, |m, v| m.max(v.abs()));
+    let mut worst: f64 = 0.0;
+    let mut at = 0;
+    for i in 0..n {
+        let z = grad[i] + (0..rows).map(|r| jac[r][i] * lambda[r]).sum::<f64>();
+        let v = if free.contains(&i) {
+            z.abs()
+        } else if i < nm && x[i] <= 1e-10 {
+            (-z).max(0.0)
+        } else if i < nm {
+            z.max(0.0)
+        } else {
+            0.0
+        };
+        if v / gscale > worst {
+            worst = v / gscale;
+            at = i;
+        }
+    }
+    println!(
+        "t {}: independent KKT residual {worst:.2e} at variable {at} (solver: {:.2e})",
+        f.time, f.kkt_residual
+    );
+    assert!(
+        worst <= 2e-3,
+        "t {}: independent KKT residual {worst}",
+        f.time
+    );
 }

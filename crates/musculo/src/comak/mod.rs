@@ -331,8 +331,10 @@ pub struct FrameSolution {
     pub converged: bool,
     /// SQP iterations.
     pub iterations: u32,
-    /// First-order optimality residual (projected gradient of the Lagrangian, relative to the
-    /// cost gradient's largest entry).
+    /// First-order optimality residual: the projected gradient of the Lagrangian with
+    /// least-squares multipliers, relative to the cost gradient's largest entry, the unknowns
+    /// measured in activations, reserve controls, radians and (secondary translations)
+    /// millimetres; the value depends on those units.
     pub kkt_residual: f64,
     /// Largest primary generalized-force residual, N or N m.
     pub primary_residual_max: f64,
