@@ -35,7 +35,7 @@ pub const GRAVITY: f64 = 9.80665;
 pub const SAMPLING_RATE_HZ: f64 = 100.0;
 
 /// Condylar spacing (mm) used to turn a medial load share into an AA lever arm: that of the
-/// ultra-congruent implant preset (`arthro_geometry::implant::Preset::UltraCongruent`, 47.5 mm).
+/// ultra-congruent implant preset (`arthro_geometry::implant::ImplantPreset::UltraCongruent`, 47.5 mm).
 pub const CONDYLE_SPACING_MM: f64 = 47.5;
 
 /// The normalised periodic von Mises bump `b(s; c, w)` (see the module docs).

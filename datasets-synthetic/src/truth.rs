@@ -32,7 +32,7 @@
 use arthro_contact::{
     ContactModel, ContactOptions, FemoralSurface, FreglyLaw, InsertLayer, Thickness,
 };
-use arthro_geometry::implant::{Implant, Preset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::{Compartment, Dof, JointCoordinates, TriMesh};
 use arthro_scenarios::{
     ContactJointModel, FrameSolution, FrameStatus, FrameTargets, Scenario, SolverOptions, Wrench,
@@ -174,7 +174,7 @@ impl TruthParams {
         lateral_depth_mm: f64,
         misregistration: Misregistration,
     ) -> Self {
-        let params = Preset::UltraCongruent.params();
+        let params = ImplantPreset::UltraCongruent.params();
         let patch = |compartment, depth_mm| WearPatch {
             compartment,
             depth_mm,
@@ -241,7 +241,7 @@ impl TruthModel {
     /// # Errors
     /// [`Error::Model`] if the implant cannot be meshed or the contact model built.
     pub fn new(params: TruthParams) -> Result<Self, Error> {
-        let implant_params = Preset::UltraCongruent
+        let implant_params = ImplantPreset::UltraCongruent
             .params()
             .with_element_size(params.insert_element_mm);
         let mut implant_params = implant_params;

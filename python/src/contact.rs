@@ -8,7 +8,7 @@ use arthro_contact::{
     CompartmentResult, ContactError, ContactModel, ContactOptions, ContactResult, FemoralSurface,
     FreglyLaw, InsertLayer, LawPoint, LinearLaw, LogLaw, PressureLaw, Thickness,
 };
-use arthro_geometry::{Implant, JointCoordinates, LengthUnit, Preset, StlOptions, read_stl};
+use arthro_geometry::{Implant, JointCoordinates, LengthUnit, ImplantPreset, StlOptions, read_stl};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyUserWarning;
@@ -178,7 +178,7 @@ impl PyContactModel {
         element_size: Option<f64>,
         window: f64,
     ) -> PyResult<Self> {
-        let preset = Preset::ALL
+        let preset = ImplantPreset::ALL
             .into_iter()
             .find(|p| p.name() == name)
             .ok_or_else(|| {

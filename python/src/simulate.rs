@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use arthro_data::{CanonicalChannel, Trial};
 use arthro_scenarios::driver::channels;
-use arthro_scenarios::{DriverOptions, JointModel, Preset, ScenarioBuilder, ScenarioSpec};
+use arthro_scenarios::{DriverOptions, JointModel, ScenarioPreset, ScenarioBuilder, ScenarioSpec};
 use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike1};
 use pyo3::exceptions::PyRuntimeWarning;
 use pyo3::prelude::*;
@@ -71,7 +71,7 @@ fn scenario_from_py(
 ) -> PyResult<Box<dyn ScenarioBuilder>> {
     if scenario.is_instance_of::<PyString>() || scenario.hasattr("__fspath__")? {
         if let Ok(name) = scenario.extract::<String>()
-            && let Ok(p) = name.parse::<Preset>()
+            && let Ok(p) = name.parse::<ScenarioPreset>()
         {
             return Ok(Box::new(p));
         }

@@ -14,7 +14,7 @@ use std::process::Command;
 
 use arthro::contact::{ContactModel, FreglyLaw};
 use arthro::data::{CanonicalChannel as C, Metadata, Trial};
-use arthro::geometry::implant::{Implant, Preset as ImplantPreset};
+use arthro::geometry::implant::{Implant, ImplantPreset};
 use arthro::scenarios::{
     ContactJointModel, FrameTargets, Scenario, SolverOptions, Wrench, solve_frame,
 };

@@ -30,7 +30,7 @@
 //! use arthro::contact::{ContactModel, FreglyLaw};
 //! use arthro::data::{CanonicalChannel, Trial};
 //! use arthro::geometry::{Implant, ImplantParams};
-//! use arthro::scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
+//! use arthro::scenarios::{DriverOptions, JointModel, ScenarioPreset, Series, simulate_trial};
 //!
 //! // 1. The ultra-congruent preset, meshed coarsely (2 mm elements) for a quick run.
 //! let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
@@ -50,7 +50,7 @@
 //!     trial = trial.with_canonical(c, values)?;
 //! }
 //! // 4. The LDCS paper's load control: flexion prescribed, the other five DOFs under the loads.
-//! let sim = simulate_trial(&model, &trial, &Preset::Lc, &DriverOptions::default())?
+//! let sim = simulate_trial(&model, &trial, &ScenarioPreset::Lc, &DriverOptions::default())?
 //!     .require_all_converged()?;
 //! // 5. One metric: the contact force against the applied load (RMSE, N).
 //! let applied = vec![1000.0; 5];

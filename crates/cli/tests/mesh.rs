@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-use arthro_geometry::implant::{Implant, ImplantParams, Preset};
+use arthro_geometry::implant::{Implant, ImplantParams, ImplantPreset};
 use arthro_geometry::{LengthUnit, StlOptions, read_stl};
 
 fn arthro(args: &[&str]) -> Output {
@@ -39,7 +39,7 @@ fn stats_json(file: &Path, units: &str) -> serde_json::Value {
 #[test]
 fn mesh_implant_writes_stl_and_json_that_match_the_library() {
     let dir = tempfile::tempdir().unwrap();
-    for preset in Preset::ALL {
+    for preset in ImplantPreset::ALL {
         let out_dir = dir.path().join(preset.name());
         let out = arthro(&[
             "mesh",
@@ -151,7 +151,7 @@ fn mesh_stats_json_has_exactly_the_documented_keys() {
             "vertices"
         ]
     );
-    let imp = Implant::preset(Preset::CruciateRetaining).unwrap();
+    let imp = Implant::preset(ImplantPreset::CruciateRetaining).unwrap();
     assert_eq!(
         s["triangles"].as_u64().unwrap() as usize,
         imp.insert().len()

@@ -11,7 +11,7 @@ use std::path::Path;
 use arthro_contact::{
     ContactModel, ContactOptions, FemoralSurface, InsertLayer, LinearLaw, Thickness,
 };
-use arthro_geometry::{Implant, JointCoordinates, LengthUnit, Preset, StlOptions, read_stl};
+use arthro_geometry::{Implant, ImplantPreset, JointCoordinates, LengthUnit, StlOptions, read_stl};
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
 
@@ -131,7 +131,7 @@ fn benches(c: &mut Criterion) {
     } else {
         println!("cams_knee skipped: surfaces not found in {CAMS}");
     }
-    let implant = Implant::preset(Preset::UltraCongruent).unwrap();
+    let implant = Implant::preset(ImplantPreset::UltraCongruent).unwrap();
     let model = ContactModel::from_implant(&implant, LinearLaw::new(463.0, 0.46).unwrap()).unwrap();
     let si0 = implant.contact_height_mm();
     let q = at_2000_n(&model, implant.nominal_coordinates(), si0 - 1.0, si0 + 0.5);

@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use arthro_geometry::implant::{Implant, Preset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::stl::parse_stl;
 use arthro_geometry::{LengthUnit, StlOptions, read_stl, write_stl};
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
@@ -25,7 +25,7 @@ fn input() -> (PathBuf, LengthUnit, Option<tempfile::TempDir>) {
     );
     let dir = tempfile::tempdir().expect("a temporary directory");
     let path = dir.path().join("femur.stl");
-    let imp = Implant::preset(Preset::UltraCongruent).expect("the preset builds");
+    let imp = Implant::preset(ImplantPreset::UltraCongruent).expect("the preset builds");
     write_stl(&path, imp.femur(), LengthUnit::Millimetre).expect("the temporary file is written");
     (path, LengthUnit::Millimetre, Some(dir))
 }
@@ -57,7 +57,7 @@ fn bench_stl(c: &mut Criterion) {
 fn bench_implant(c: &mut Criterion) {
     let mut g = c.benchmark_group("implant_build");
     g.sample_size(10);
-    for p in Preset::ALL {
+    for p in ImplantPreset::ALL {
         g.bench_function(p.name(), |b| b.iter(|| Implant::preset(p).expect("builds")));
     }
     g.finish();

@@ -6,7 +6,7 @@
 
 use arthro_contact::{ContactModel, FreglyLaw};
 use arthro_geometry::JointCoordinates;
-use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_scenarios::{
     ContactJointModel, FrameStatus, FrameTargets, Scenario, SolverOptions, Wrench, solve_frame,
 };

@@ -14,10 +14,10 @@ use std::path::Path;
 
 use arthro_contact::FreglyLaw;
 use arthro_data::{CanonicalChannel as C, Trial};
-use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::{JointCoordinates, LengthUnit, StlOptions, read_stl};
 use arthro_scenarios::{
-    DriverOptions, JointModel, Preset, frame_targets, simulate_trial, solve_frame,
+    DriverOptions, JointModel, ScenarioPreset, frame_targets, simulate_trial, solve_frame,
 };
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
@@ -56,7 +56,7 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
     let t = trial(&q0);
     let opts = DriverOptions::default();
     // Run once outside the timing to report convergence.
-    let sim = simulate_trial(model, &t, &Preset::Lc, &opts).expect("trial");
+    let sim = simulate_trial(model, &t, &ScenarioPreset::Lc, &opts).expect("trial");
     let its: usize = sim.frames.iter().map(|f| f.iterations).sum();
     println!(
         "{name}: {} of 101 frames converged, {:.1} iterations per frame",
@@ -79,7 +79,7 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
         )
     };
     let (q50, targets) = (kin(50), frame_targets(&t).expect("targets"));
-    let scenario = Preset::Lc.scenario(&targets[51]);
+    let scenario = ScenarioPreset::Lc.scenario(&targets[51]);
     let mut forces = model.force_model();
     let warm = solve_frame(&mut forces, &scenario, &q50, &opts.solver).expect("frame 51");
     println!(
@@ -96,7 +96,7 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
     group.sample_size(10);
     group.bench_function(format!("lc 101 frames, {name}"), |b| {
         b.iter(|| {
-            let sim = simulate_trial(model, &t, &Preset::Lc, &opts).expect("trial");
+            let sim = simulate_trial(model, &t, &ScenarioPreset::Lc, &opts).expect("trial");
             black_box(sim.frames.len())
         })
     });

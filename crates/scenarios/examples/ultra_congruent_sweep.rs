@@ -10,10 +10,11 @@ use std::path::Path;
 use std::time::Instant;
 
 use arthro_contact::{ContactModel, FemoralSurface, FreglyLaw, InsertLayer, Thickness};
-use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::{Dof, JointCoordinates, LengthUnit, StlOptions, read_stl};
 use arthro_scenarios::{
-    ContactJointModel, FrameSolution, FrameTargets, Preset, SolverOptions, Wrench, solve_frame,
+    ContactJointModel, FrameSolution, FrameTargets, ScenarioPreset, SolverOptions, Wrench,
+    solve_frame,
 };
 use nalgebra::Vector3;
 
@@ -32,7 +33,7 @@ fn loads(k: usize) -> (f64, Wrench) {
 
 fn run(
     model: &ContactModel<FreglyLaw>,
-    preset: Preset,
+    preset: ScenarioPreset,
     targets: &[FrameTargets],
     start: JointCoordinates,
 ) -> Result<(Vec<FrameSolution>, f64), Box<dyn std::error::Error>> {
@@ -80,7 +81,7 @@ fn sweep(
             }
         })
         .collect();
-    let (lc, t_lc) = run(model, Preset::Lc, &lc_targets, start)?;
+    let (lc, t_lc) = run(model, ScenarioPreset::Lc, &lc_targets, start)?;
     summary("lc", &lc, t_lc);
 
     // Consistent targets: the loads and LC's kinematics.
@@ -92,9 +93,9 @@ fn sweep(
             coordinates: s.coordinates,
         })
         .collect();
-    let (dc, t_dc) = run(model, Preset::Dc, &targets, start)?;
+    let (dc, t_dc) = run(model, ScenarioPreset::Dc, &targets, start)?;
     summary("dc", &dc, t_dc);
-    let (ldcs, t_ldcs) = run(model, Preset::Ldcs, &targets, start)?;
+    let (ldcs, t_ldcs) = run(model, ScenarioPreset::Ldcs, &targets, start)?;
     summary("ldcs", &ldcs, t_ldcs);
 
     let mut worst_reaction = [0.0f64; 2];

@@ -210,10 +210,10 @@ impl Scenario {
 
 /// The named control presets (`lc`, `dc`, `ldcs`, ...), for command lines and scenario files.
 ///
-/// Not the implant presets of arthro-geometry (`arthro_geometry::Preset`); with both in scope,
-/// rename one: `use arthro_geometry::Preset as ImplantPreset;`.
+/// (The implant designs `ultra-congruent` and `cruciate-retaining` are arthro-geometry's
+/// `ImplantPreset`.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Preset {
+pub enum ScenarioPreset {
     /// [`Scenario::lc`].
     Lc,
     /// [`Scenario::dc`].
@@ -226,52 +226,52 @@ pub enum Preset {
     FreglyLoad,
 }
 
-impl Preset {
+impl ScenarioPreset {
     /// The scenario of this preset for one frame's targets.
     pub fn scenario(self, frame: &FrameTargets) -> Scenario {
         match self {
-            Preset::Lc => Scenario::lc(frame),
-            Preset::Dc => Scenario::dc(frame),
-            Preset::Ldcs => Scenario::ldcs(frame),
-            Preset::FreglyDisplacement => Scenario::fregly_displacement(frame),
-            Preset::FreglyLoad => Scenario::fregly_load(frame),
+            ScenarioPreset::Lc => Scenario::lc(frame),
+            ScenarioPreset::Dc => Scenario::dc(frame),
+            ScenarioPreset::Ldcs => Scenario::ldcs(frame),
+            ScenarioPreset::FreglyDisplacement => Scenario::fregly_displacement(frame),
+            ScenarioPreset::FreglyLoad => Scenario::fregly_load(frame),
         }
     }
 
     /// The preset's name: `lc`, `dc`, `ldcs`, `fregly-displacement`, `fregly-load`.
     pub fn name(self) -> &'static str {
         match self {
-            Preset::Lc => "lc",
-            Preset::Dc => "dc",
-            Preset::Ldcs => "ldcs",
-            Preset::FreglyDisplacement => "fregly-displacement",
-            Preset::FreglyLoad => "fregly-load",
+            ScenarioPreset::Lc => "lc",
+            ScenarioPreset::Dc => "dc",
+            ScenarioPreset::Ldcs => "ldcs",
+            ScenarioPreset::FreglyDisplacement => "fregly-displacement",
+            ScenarioPreset::FreglyLoad => "fregly-load",
         }
     }
 }
 
-impl fmt::Display for Preset {
+impl fmt::Display for ScenarioPreset {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(self.name())
     }
 }
 
-/// Error of [`Preset::from_str`]: the name is not one of the presets.
+/// Error of [`ScenarioPreset::from_str`]: the name is not one of the presets.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
     "unknown scenario preset {0:?} (expected lc, dc, ldcs, fregly-displacement or fregly-load)"
 )]
 pub struct UnknownPreset(pub String);
 
-impl FromStr for Preset {
+impl FromStr for ScenarioPreset {
     type Err = UnknownPreset;
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.to_ascii_lowercase().as_str() {
-            "lc" => Ok(Preset::Lc),
-            "dc" => Ok(Preset::Dc),
-            "ldcs" => Ok(Preset::Ldcs),
-            "fregly-displacement" => Ok(Preset::FreglyDisplacement),
-            "fregly-load" => Ok(Preset::FreglyLoad),
+            "lc" => Ok(ScenarioPreset::Lc),
+            "dc" => Ok(ScenarioPreset::Dc),
+            "ldcs" => Ok(ScenarioPreset::Ldcs),
+            "fregly-displacement" => Ok(ScenarioPreset::FreglyDisplacement),
+            "fregly-load" => Ok(ScenarioPreset::FreglyLoad),
             _ => Err(UnknownPreset(s.to_string())),
         }
     }
@@ -335,17 +335,20 @@ mod tests {
         // papers.md A, Table 1, in Dof::ALL order FE, AA, IE, ML, AP, SI.
         let f = frame();
         let expect = [
-            (Preset::Lc, ["D", "L", "L", "free", "L", "L"]),
-            (Preset::Dc, ["D", "L", "D", "free", "D", "L"]),
-            (Preset::Ldcs, ["D", "L", "T", "free", "T", "L"]),
-            (Preset::FreglyDisplacement, ["D", "D", "D", "D", "D", "D"]),
-            (Preset::FreglyLoad, ["D", "L", "D", "L", "D", "L"]),
+            (ScenarioPreset::Lc, ["D", "L", "L", "free", "L", "L"]),
+            (ScenarioPreset::Dc, ["D", "L", "D", "free", "D", "L"]),
+            (ScenarioPreset::Ldcs, ["D", "L", "T", "free", "T", "L"]),
+            (
+                ScenarioPreset::FreglyDisplacement,
+                ["D", "D", "D", "D", "D", "D"],
+            ),
+            (ScenarioPreset::FreglyLoad, ["D", "L", "D", "L", "D", "L"]),
         ];
         for (preset, kinds) in expect {
             let s = preset.scenario(&f);
             let got: Vec<_> = s.controls().iter().map(kind).collect();
             assert_eq!(got, kinds, "{preset}");
-            assert_eq!(preset.name().parse::<Preset>().unwrap(), preset);
+            assert_eq!(preset.name().parse::<ScenarioPreset>().unwrap(), preset);
         }
         let s = Scenario::ldcs(&f);
         match s.control(Dof::Ap) {
@@ -364,7 +367,7 @@ mod tests {
             *Scenario::dc(&f).control(Dof::Ie),
             Control::Displacement(f.coordinates.ie)
         );
-        assert!("xyz".parse::<Preset>().is_err());
+        assert!("xyz".parse::<ScenarioPreset>().is_err());
     }
 
     #[test]

@@ -61,7 +61,7 @@ fn combine(kin: &Trial, loads: &Trial) -> Trial {
     t
 }
 
-fn run(trial: &Trial, preset: Preset, options: &DriverOptions) -> SimulatedTrial {
+fn run(trial: &Trial, preset: ScenarioPreset, options: &DriverOptions) -> SimulatedTrial {
     simulate_trial(&model(), trial, &preset, options)
         .unwrap()
         .require_all_converged()
@@ -88,9 +88,9 @@ fn max_abs_diff(a: &Trial, b: &Trial, c: C) -> f64 {
 fn lc_then_dc_with_the_produced_kinematics_reproduces_the_loads() {
     let opts = DriverOptions::default();
     let known = loads_trial();
-    let lc = run(&known, Preset::Lc, &opts);
+    let lc = run(&known, ScenarioPreset::Lc, &opts);
     let replay = combine(&lc.output, &known);
-    let dc = run(&replay, Preset::Dc, &opts);
+    let dc = run(&replay, ScenarioPreset::Dc, &opts);
     for k in 0..FRAMES {
         // The known loads and dc's contact wrench as generalized forces at dc's pose, in the
         // DOFs lc loads (AA, IE, AP, SI; FE is prescribed and ML free in Table 1, so those
@@ -141,10 +141,10 @@ fn kinematics_trial() -> Trial {
 fn dc_then_lc_with_the_produced_loads_reproduces_the_kinematics() {
     let opts = DriverOptions::default();
     let known = kinematics_trial();
-    let dc = run(&known, Preset::Dc, &opts);
+    let dc = run(&known, ScenarioPreset::Dc, &opts);
     // lc under dc's contact wrench, started from the known (not the produced) first frame.
     let replay = combine(&known, &dc.output);
-    let lc = run(&replay, Preset::Lc, &opts);
+    let lc = run(&replay, ScenarioPreset::Lc, &opts);
     // Same equilibrium: dc's loads are its own contact wrench, so dc's pose balances lc's
     // equations exactly in AA, IE, AP, SI and to one tolerance in ML (dc's residual there);
     // lc stops within one tolerance. To first order the poses differ by
@@ -192,10 +192,10 @@ fn dc_then_lc_with_the_produced_loads_reproduces_the_kinematics() {
 fn ldcs_with_consistent_targets_stays_inside_the_bound_with_near_zero_springs() {
     let opts = DriverOptions::default();
     let known = loads_trial();
-    let lc = run(&known, Preset::Lc, &opts);
+    let lc = run(&known, ScenarioPreset::Lc, &opts);
     // Consistent targets: lc's kinematics with the loads that produced them.
     let targets = combine(&lc.output, &known);
-    let ldcs = run(&targets, Preset::Ldcs, &opts);
+    let ldcs = run(&targets, ScenarioPreset::Ldcs, &opts);
     let out = &ldcs.output;
     let dev_ap = max_abs_diff(out, &targets, C::Ap);
     let dev_ie = max_abs_diff(out, &targets, C::Ie);
@@ -225,7 +225,7 @@ fn an_impossible_frame_is_reported_and_kept_marked() {
     // surface lies over the insert, and the 1000 N compressive load cannot be carried.
     let mut t = kinematics_trial();
     t.values_mut(C::Ap.name()).unwrap()[5] = 80.0;
-    let sim = simulate_trial(&model(), &t, &Preset::Dc, &DriverOptions::default()).unwrap();
+    let sim = simulate_trial(&model(), &t, &ScenarioPreset::Dc, &DriverOptions::default()).unwrap();
     let failed: Vec<usize> = sim.failures().iter().map(|f| f.frame).collect();
     assert_eq!(failed, vec![5]);
     assert_eq!(sim.frames[5].status, FrameStatus::NoContact);
@@ -317,7 +317,11 @@ fn channel_mapping_follows_the_conventions() {
 
 #[test]
 fn every_series_names_one_output_column_in_the_documented_order() {
-    let sim = run(&loads_trial(), Preset::Lc, &DriverOptions::default());
+    let sim = run(
+        &loads_trial(),
+        ScenarioPreset::Lc,
+        &DriverOptions::default(),
+    );
     let names: Vec<&str> = sim.output.channels().iter().map(|c| c.name()).collect();
     let expected: Vec<&str> = C::ALL
         .iter()
@@ -351,7 +355,7 @@ fn batches_give_the_same_bits_on_one_and_two_threads() {
     let m = model();
     let known = loads_trial();
     let kin = kinematics_trial();
-    let presets = [Preset::Lc, Preset::Dc, Preset::Ldcs];
+    let presets = [ScenarioPreset::Lc, ScenarioPreset::Dc, ScenarioPreset::Ldcs];
     let jobs: Vec<TrialJob<'_, FreglyLaw>> = presets
         .iter()
         .enumerate()
@@ -379,7 +383,7 @@ fn batches_give_the_same_bits_on_one_and_two_threads() {
     // In input order, and each job as run alone.
     let names: Vec<&str> = two.iter().map(|s| s.name.as_str()).collect();
     assert_eq!(names, ["job 0", "job 1", "job 2"]);
-    let alone = simulate_trial(&m, &kin, &Preset::Dc, &opts).unwrap();
+    let alone = simulate_trial(&m, &kin, &ScenarioPreset::Dc, &opts).unwrap();
     assert_eq!(bits(&alone.output), bits(&two[1].output));
 }
 
@@ -421,7 +425,13 @@ fn a_deeply_interpenetrating_first_start_is_seated_and_converges() {
     ] {
         trial.values_mut(c.name()).unwrap()[0] = v;
     }
-    let sim = simulate_trial(&model(), &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    let sim = simulate_trial(
+        &model(),
+        &trial,
+        &ScenarioPreset::Lc,
+        &DriverOptions::default(),
+    )
+    .unwrap();
     assert!(sim.all_converged(), "{:?}", sim.failures());
     let axial = sim.output.values(channels::FORCE_AXIAL).unwrap();
     let applied = loads_trial();
@@ -438,7 +448,13 @@ fn a_start_deeper_than_twice_the_window_is_seated_from_higher_up() {
     // and load control then finds every frame's equilibrium (it failed before those lifts).
     let mut trial = loads_trial();
     trial.values_mut(C::Si.name()).unwrap()[0] = implant().contact_height_mm() - 7.0;
-    let sim = simulate_trial(&model(), &trial, &Preset::Lc, &DriverOptions::default()).unwrap();
+    let sim = simulate_trial(
+        &model(),
+        &trial,
+        &ScenarioPreset::Lc,
+        &DriverOptions::default(),
+    )
+    .unwrap();
     assert!(sim.all_converged(), "{:?}", sim.failures());
     let axial = sim.output.values(channels::FORCE_AXIAL).unwrap();
     let applied = loads_trial();

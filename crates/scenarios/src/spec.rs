@@ -15,7 +15,7 @@
 
 use arthro_geometry::Dof;
 
-use crate::control::{Control, FrameTargets, Preset, Scenario};
+use crate::control::{Control, FrameTargets, Scenario, ScenarioPreset};
 use crate::error::ScenarioError;
 use crate::spring::{LDCS_EXPONENT, PowerLawSpring};
 
@@ -176,7 +176,7 @@ impl ScenarioSpec {
     }
 
     /// The specification of a preset.
-    pub fn preset(preset: Preset) -> Self {
+    pub fn preset(preset: ScenarioPreset) -> Self {
         use ControlKind::*;
         let ldcs_ap = Tracked {
             stiffness: crate::spring::LDCS_AP_STIFFNESS_N_PER_MM,
@@ -189,10 +189,10 @@ impl ScenarioSpec {
             exponent: LDCS_EXPONENT,
         };
         let (fe, aa, ie, ml, ap, si) = match preset {
-            Preset::Lc => (Displacement, Load, Load, Free, Load, Load),
-            Preset::Dc => (Displacement, Load, Displacement, Free, Displacement, Load),
-            Preset::Ldcs => (Displacement, Load, ldcs_ie, Free, ldcs_ap, Load),
-            Preset::FreglyDisplacement => (
+            ScenarioPreset::Lc => (Displacement, Load, Load, Free, Load, Load),
+            ScenarioPreset::Dc => (Displacement, Load, Displacement, Free, Displacement, Load),
+            ScenarioPreset::Ldcs => (Displacement, Load, ldcs_ie, Free, ldcs_ap, Load),
+            ScenarioPreset::FreglyDisplacement => (
                 Displacement,
                 Displacement,
                 Displacement,
@@ -200,7 +200,9 @@ impl ScenarioSpec {
                 Displacement,
                 Displacement,
             ),
-            Preset::FreglyLoad => (Displacement, Load, Displacement, Load, Displacement, Load),
+            ScenarioPreset::FreglyLoad => {
+                (Displacement, Load, Displacement, Load, Displacement, Load)
+            }
         };
         Self {
             fe,
@@ -230,11 +232,11 @@ mod tests {
     fn preset_specs_give_the_preset_scenarios() {
         let f = frame();
         for p in [
-            Preset::Lc,
-            Preset::Dc,
-            Preset::Ldcs,
-            Preset::FreglyDisplacement,
-            Preset::FreglyLoad,
+            ScenarioPreset::Lc,
+            ScenarioPreset::Dc,
+            ScenarioPreset::Ldcs,
+            ScenarioPreset::FreglyDisplacement,
+            ScenarioPreset::FreglyLoad,
         ] {
             let s = ScenarioSpec::preset(p).scenario(&f).unwrap();
             let reference = p.scenario(&f);
@@ -276,7 +278,7 @@ mod tests {
             si = { control = "load" }
         "#;
         let spec: ScenarioSpec = toml::from_str(text).unwrap();
-        assert_eq!(spec, ScenarioSpec::preset(Preset::Ldcs));
+        assert_eq!(spec, ScenarioSpec::preset(ScenarioPreset::Ldcs));
         let bad = text.replace("free", "loose");
         assert!(toml::from_str::<ScenarioSpec>(&bad).is_err());
         let f = frame();

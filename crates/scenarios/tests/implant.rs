@@ -2,7 +2,7 @@
 //! pressure law (arthro-contact): the lc -> dc -> lc round trips of issue 5.
 
 use arthro_contact::{ContactModel, FreglyLaw};
-use arthro_geometry::implant::{Implant, Preset as ImplantPreset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::{Dof, JointCoordinates};
 use arthro_scenarios::{
     ContactJointModel, FrameSolution, FrameStatus, FrameTargets, Scenario, SolverOptions, Wrench,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use arthro::data::Trial;
-use arthro::geometry::implant::Preset;
+use arthro::geometry::implant::ImplantPreset;
 use datasets_synthetic as synth;
 
 use super::{ActivityInput, Outcome, QUICK_SLOPES_DEG, SLOPES_DEG, StudyOptions, run_study};
@@ -142,7 +142,7 @@ impl Job {
             ElementSizes::PAPER
         };
         let implant = load(&ImplantSource::UltraCongruent, sizes)?;
-        let mut params = Preset::UltraCongruent.params();
+        let mut params = ImplantPreset::UltraCongruent.params();
         params.femur.element_size_mm = sizes.femur_mm;
         params.insert.element_size_mm = sizes.insert_mm;
         let (inputs, what) = self.inputs()?;

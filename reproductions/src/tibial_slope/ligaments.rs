@@ -223,10 +223,10 @@ pub fn ligament(bundle: &Bundle, slope: &SlopeTransform) -> Result<Ligament, Err
 mod tests {
     use super::*;
     use arthro::geometry::JointCoordinates;
-    use arthro::geometry::implant::Preset;
+    use arthro::geometry::implant::ImplantPreset;
 
     fn setup() -> (ImplantParams, Vec<Bundle>) {
-        let params = Preset::UltraCongruent.params();
+        let params = ImplantPreset::UltraCongruent.params();
         let b = bundles(&params, &SlopeTransform::k5r(7.0)).unwrap();
         (params, b)
     }
@@ -288,7 +288,7 @@ mod tests {
 
     #[test]
     fn knee_origin_is_the_posterior_arc_centre() {
-        let params = Preset::UltraCongruent.params();
+        let params = ImplantPreset::UltraCongruent.params();
         let k = knee_origin_in_femur(&params);
         // (37 - 19) mm at 25 deg, posterior and distal of the femoral origin.
         let t = 25f64.to_radians();

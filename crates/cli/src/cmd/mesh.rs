@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use arthro_geometry::implant::{Compartment, Implant, ImplantParams, Preset};
+use arthro_geometry::implant::{Compartment, Implant, ImplantParams, ImplantPreset};
 use arthro_geometry::{DefectPolicy, LengthUnit, MeshStats, StlOptions, read_stl, write_stl};
 
 /// Arguments of `arthro mesh`.
@@ -84,8 +84,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 
 fn implant(a: ImplantArgs) -> anyhow::Result<()> {
     let preset = match a.preset {
-        PresetArg::UltraCongruent => Preset::UltraCongruent,
-        PresetArg::CruciateRetaining => Preset::CruciateRetaining,
+        PresetArg::UltraCongruent => ImplantPreset::UltraCongruent,
+        PresetArg::CruciateRetaining => ImplantPreset::CruciateRetaining,
     };
     let mut params = preset.params();
     if let Some(h) = a.element_size {

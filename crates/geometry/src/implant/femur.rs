@@ -29,7 +29,7 @@
 //! (`c`, `R` the current arc's centre and radius), whose outward normal is
 //! `cos phi d(theta) + sin phi x`; with `r_e = 0` the profile is the circle alone, ending at
 //! `phi_max = asin(w / (2 R_f))` with a sharp edge. With `R_f = R_d` the distal central part is a
-//! sphere, as in the CAMS-Knee Innex component (see [`super::Preset::UltraCongruent`]). The
+//! sphere, as in the CAMS-Knee Innex component (see [`super::ImplantPreset::UltraCongruent`]). The
 //! surface is regular as long as `R_p - rise(phi_max) > 0`, which [`FemurParams::validate`]
 //! checks.
 //!
@@ -313,7 +313,7 @@ pub(crate) fn mesh(
 #[cfg(test)]
 mod tests {
 
-    use crate::implant::Preset;
+    use crate::implant::ImplantPreset;
 
     #[test]
     fn edge_fillet_is_tangent_and_ends_at_half_the_width() {
@@ -321,7 +321,7 @@ mod tests {
         // point and the same normal at phi_c, its points lie at r_e from its centre
         // ((R_f - r_e) sin phi_c, rise R_f - (R_f - r_e) cos phi_c), and it ends at |x| = w / 2
         // with a horizontal normal. 1e-12 mm: rounding of 40 mm lengths.
-        for preset in Preset::ALL {
+        for preset in ImplantPreset::ALL {
             let p = preset.params().femur;
             let (rf, re, pc) = (p.frontal_radius_mm, p.edge_radius_mm, p.phi_c());
             assert!(re > 0.0, "{preset:?} has a fillet");
@@ -350,7 +350,7 @@ mod tests {
 
     #[test]
     fn a_sharp_edge_is_still_available_and_a_bad_radius_is_an_error() {
-        let mut p = Preset::UltraCongruent.params().femur;
+        let mut p = ImplantPreset::UltraCongruent.params().femur;
         p.edge_radius_mm = 0.0;
         p.validate().unwrap();
         assert!((p.phi_max() - (11.0f64 / 37.0).asin()).abs() < 1e-15);

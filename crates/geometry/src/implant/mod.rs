@@ -22,7 +22,7 @@
 //! # Geometry
 //!
 //! See [`femur`] (sagittal J-curve of two tangent arcs swept by a frontal circle) and [`insert`]
-//! (toroidal dishes as height fields over a flat backside). Presets: [`Preset`].
+//! (toroidal dishes as height fields over a flat backside). Presets: [`ImplantPreset`].
 
 pub mod femur;
 pub mod insert;
@@ -36,7 +36,7 @@ use crate::mesh::TriMesh;
 
 pub use femur::FemurParams;
 pub use insert::{InsertParams, PosteriorLip};
-pub use presets::Preset;
+pub use presets::ImplantPreset;
 
 /// The tibiofemoral compartment a triangle belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -74,14 +74,14 @@ pub struct ImplantParams {
 }
 
 impl ImplantParams {
-    /// The [`Preset::UltraCongruent`] parameters (CAMS-Knee Innex-like).
+    /// The [`ImplantPreset::UltraCongruent`] parameters (CAMS-Knee Innex-like).
     pub fn ultra_congruent() -> Self {
-        Preset::UltraCongruent.params()
+        ImplantPreset::UltraCongruent.params()
     }
 
-    /// The [`Preset::CruciateRetaining`] parameters (Grand-Challenge-like).
+    /// The [`ImplantPreset::CruciateRetaining`] parameters (Grand-Challenge-like).
     pub fn cruciate_retaining() -> Self {
-        Preset::CruciateRetaining.params()
+        ImplantPreset::CruciateRetaining.params()
     }
 
     /// Sagittal conformity: femoral distal radius over insert sagittal radius (1 = conforming).
@@ -193,7 +193,7 @@ impl Implant {
     }
 
     /// Meshes a preset at its default element sizes.
-    pub fn preset(preset: Preset) -> Result<Self, GeometryError> {
+    pub fn preset(preset: ImplantPreset) -> Result<Self, GeometryError> {
         Self::build(preset.params())
     }
 

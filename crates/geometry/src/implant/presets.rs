@@ -7,16 +7,15 @@ use crate::error::GeometryError;
 
 /// The built-in implant designs.
 ///
-/// Not the control presets of arthro-scenarios (`arthro_scenarios::Preset`: `lc`, `dc`, `ldcs`);
-/// with both in scope, rename one: `use arthro_geometry::Preset as ImplantPreset;`.
+/// (The control presets `lc`, `dc`, `ldcs`, ... are arthro-scenarios' `ScenarioPreset`.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum Preset {
+pub enum ImplantPreset {
     /// CAMS-Knee Innex FIXUC-like ultra-congruent design: the implant of the LDCS study ("A novel
     /// method to accurately recreate in vivo loads and kinematics in computational models of the
     /// knee", Comput. Methods Biomech. Biomed. Eng., 2023) and of Guo et al. 2024 (posterior
     /// tibial slope after total knee arthroplasty).
     ///
-    /// **The preset's parameters** ([`Preset::params`]): condyle spacing 47.5 mm; femur distal
+    /// **The preset's parameters** ([`ImplantPreset::params`]): condyle spacing 47.5 mm; femur distal
     /// radius 37 mm, posterior radius 19 mm from a transition at 25 deg, frontal radius 37 mm,
     /// condyles 22 mm wide with 2 mm edge fillets, covering flexion -40 to 120 deg; insert dishes
     /// of sagittal and frontal radius 37.3 mm, 24 mm wide, 22 mm anterior and 18 mm posterior of
@@ -54,19 +53,22 @@ pub enum Preset {
     /// -20 to 130 deg; insert 22 mm wide, 20 mm anterior and posterior of the lowest point;
     /// elements 0.5 mm (femur) and 0.9 mm (insert). The femur touches on the 40 mm distal arc up
     /// to 15 deg of flexion and on the 20 mm posterior arc beyond (the rule of
-    /// [`Preset::UltraCongruent`]).
+    /// [`ImplantPreset::UltraCongruent`]).
     CruciateRetaining,
 }
 
-impl Preset {
+impl ImplantPreset {
     /// Both presets.
-    pub const ALL: [Preset; 2] = [Preset::UltraCongruent, Preset::CruciateRetaining];
+    pub const ALL: [ImplantPreset; 2] = [
+        ImplantPreset::UltraCongruent,
+        ImplantPreset::CruciateRetaining,
+    ];
 
     /// The command-line name: `ultra-congruent` or `cruciate-retaining`.
     pub fn name(self) -> &'static str {
         match self {
-            Preset::UltraCongruent => "ultra-congruent",
-            Preset::CruciateRetaining => "cruciate-retaining",
+            ImplantPreset::UltraCongruent => "ultra-congruent",
+            ImplantPreset::CruciateRetaining => "cruciate-retaining",
         }
     }
 
@@ -74,7 +76,7 @@ impl Preset {
     /// defaults (0.5 mm femur, 0.9 mm insert).
     pub fn params(self) -> ImplantParams {
         match self {
-            Preset::UltraCongruent => ImplantParams {
+            ImplantPreset::UltraCongruent => ImplantParams {
                 name: self.name().into(),
                 condyle_spacing_mm: 47.5,
                 femur: FemurParams {
@@ -99,7 +101,7 @@ impl Preset {
                     element_size_mm: 0.9,
                 },
             },
-            Preset::CruciateRetaining => ImplantParams {
+            ImplantPreset::CruciateRetaining => ImplantParams {
                 name: self.name().into(),
                 condyle_spacing_mm: 43.0,
                 femur: FemurParams {
@@ -131,14 +133,14 @@ impl Preset {
     }
 }
 
-impl std::str::FromStr for Preset {
+impl std::str::FromStr for ImplantPreset {
     type Err = GeometryError;
 
     /// Parses `ultra-congruent` or `cruciate-retaining` (also with `_`, any case).
     fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s.trim().to_ascii_lowercase().replace('_', "-").as_str() {
-            "ultra-congruent" | "uc" => Ok(Preset::UltraCongruent),
-            "cruciate-retaining" | "cr" => Ok(Preset::CruciateRetaining),
+            "ultra-congruent" | "uc" => Ok(ImplantPreset::UltraCongruent),
+            "cruciate-retaining" | "cr" => Ok(ImplantPreset::CruciateRetaining),
             other => Err(GeometryError::param(
                 "preset",
                 format!("unknown preset {other:?}; use ultra-congruent or cruciate-retaining"),

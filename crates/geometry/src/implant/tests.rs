@@ -3,7 +3,7 @@ use nalgebra::{Point3, Vector3};
 use super::*;
 
 fn uc() -> Implant {
-    Implant::preset(Preset::UltraCongruent).unwrap()
+    Implant::preset(ImplantPreset::UltraCongruent).unwrap()
 }
 
 #[test]
@@ -18,8 +18,8 @@ fn presets_match_their_documented_design_numbers() {
     assert!(c.frontal_conformity() < 0.2);
     assert_eq!(c.condyle_spacing_mm, 43.0);
     assert!(c.insert.posterior_lip.is_some());
-    for p in Preset::ALL {
-        assert_eq!(p.name().parse::<Preset>().unwrap(), p);
+    for p in ImplantPreset::ALL {
+        assert_eq!(p.name().parse::<ImplantPreset>().unwrap(), p);
         assert_eq!(
             (
                 p.params().femur.element_size_mm,
@@ -28,7 +28,7 @@ fn presets_match_their_documented_design_numbers() {
             (0.5, 0.9)
         );
     }
-    assert!("posterior-stabilised".parse::<Preset>().is_err());
+    assert!("posterior-stabilised".parse::<ImplantPreset>().is_err());
 }
 
 #[test]
@@ -55,7 +55,7 @@ fn ultra_congruent_surfaces_are_the_measured_spheres() {
 
 #[test]
 fn femoral_normals_point_outward_and_insert_normals_up() {
-    for p in Preset::ALL {
+    for p in ImplantPreset::ALL {
         let imp = Implant::preset(p).unwrap();
         let f = imp.femur();
         let fp = &imp.params().femur;
@@ -94,7 +94,7 @@ fn femoral_normals_point_outward_and_insert_normals_up() {
 
 #[test]
 fn condyles_just_touch_the_dishes_at_the_nominal_height() {
-    for p in Preset::ALL {
+    for p in ImplantPreset::ALL {
         let imp = Implant::preset(p).unwrap();
         let params = imp.params();
         let femur = imp
@@ -188,7 +188,7 @@ fn the_lowest_femoral_point_at_flexion_follows_the_j_curve() {
 
 #[test]
 fn insert_thickness_and_compartments_are_per_triangle() {
-    for p in Preset::ALL {
+    for p in ImplantPreset::ALL {
         let imp = Implant::preset(p).unwrap();
         let ins = imp.insert();
         let t0 = imp.params().insert.thickness_mm;
@@ -251,7 +251,7 @@ fn default_meshes_have_the_expected_sizes() {
     // The LDCS paper's element sizes (0.5 mm femur, 0.9 mm insert). Femur: grid cells at most
     // h on a side in arc length, so edges at most the diagonal sqrt 2 h. Insert: plan-view
     // cells at most h, so plan-view edges at most sqrt 2 h.
-    for p in Preset::ALL {
+    for p in ImplantPreset::ALL {
         let imp = Implant::preset(p).unwrap();
         let sf = crate::stats::MeshStats::of(imp.femur(), 0).unwrap();
         assert!(sf.edge_max_mm <= 0.5 * 2f64.sqrt() + 1e-9, "{sf:?}");

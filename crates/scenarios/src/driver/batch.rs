@@ -58,7 +58,7 @@ impl<F: Fn() + Sync> Progress for F {
 /// use arthro_contact::FreglyLaw;
 /// use arthro_data::{CanonicalChannel, Trial};
 /// use arthro_geometry::{Implant, ImplantParams};
-/// use arthro_scenarios::{DriverOptions, JointModel, Preset, TrialJob, simulate_batch};
+/// use arthro_scenarios::{DriverOptions, JointModel, ScenarioPreset, TrialJob, simulate_batch};
 ///
 /// let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
 /// let model = JointModel::from_implant(&implant, FreglyLaw::default())?;
@@ -72,7 +72,7 @@ impl<F: Fn() + Sync> Progress for F {
 ///     trial = trial.with_canonical(c, v)?;
 /// }
 /// let jobs: Vec<TrialJob<'_, FreglyLaw>> = (0..2)
-///     .map(|i| TrialJob { name: format!("job {i}"), model: &model, trial: &trial, scenario: &Preset::Lc })
+///     .map(|i| TrialJob { name: format!("job {i}"), model: &model, trial: &trial, scenario: &ScenarioPreset::Lc })
 ///     .collect();
 /// let done = AtomicUsize::new(0);
 /// let results = simulate_batch(&jobs, &DriverOptions::default(), &|| {

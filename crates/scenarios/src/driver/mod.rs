@@ -20,7 +20,7 @@
 //!
 //! # Method
 //!
-//! For each frame the [`ScenarioBuilder`] (a [`Preset`], a [`ScenarioSpec`] or a closure)
+//! For each frame the [`ScenarioBuilder`] (a [`ScenarioPreset`], a [`ScenarioSpec`] or a closure)
 //! builds the frame's [`Scenario`] and [`solve_frame`](crate::solve_frame) solves it. Starts, tried in turn until one
 //! converges:
 //!
@@ -89,7 +89,7 @@ use arthro_contact::PressureLaw;
 use arthro_data::Trial;
 use arthro_geometry::{Dof, JointCoordinates};
 
-use crate::control::{FrameTargets, Preset, Scenario};
+use crate::control::{FrameTargets, Scenario, ScenarioPreset};
 use crate::error::ScenarioError;
 use crate::joint_model::JointModel;
 use crate::solver::{FrameStatus, SolverOptions};
@@ -100,7 +100,7 @@ use targets::frame_targets_named;
 
 /// Builds the scenario of each frame from its targets.
 ///
-/// Implemented by [`Preset`] and [`ScenarioSpec`] (the same controls at every frame) and by
+/// Implemented by [`ScenarioPreset`] and [`ScenarioSpec`] (the same controls at every frame) and by
 /// closures `Fn(usize, &FrameTargets) -> Result<Scenario, ScenarioError>` (frame index,
 /// targets), for scenarios that change along the trial.
 pub trait ScenarioBuilder: Sync {
@@ -108,7 +108,7 @@ pub trait ScenarioBuilder: Sync {
     fn build(&self, frame: usize, targets: &FrameTargets) -> Result<Scenario, ScenarioError>;
 }
 
-impl ScenarioBuilder for Preset {
+impl ScenarioBuilder for ScenarioPreset {
     fn build(&self, _frame: usize, targets: &FrameTargets) -> Result<Scenario, ScenarioError> {
         Ok(self.scenario(targets))
     }
@@ -149,7 +149,7 @@ pub struct DriverOptions {
 /// use arthro_contact::FreglyLaw;
 /// use arthro_data::{CanonicalChannel, Trial};
 /// use arthro_geometry::{Implant, ImplantParams};
-/// use arthro_scenarios::{DriverOptions, JointModel, Preset, Series, simulate_trial};
+/// use arthro_scenarios::{DriverOptions, JointModel, ScenarioPreset, Series, simulate_trial};
 ///
 /// // Three frames of 1000 N at 0, 10, 20 deg flexion on a coarse ultra-congruent implant.
 /// let implant = Implant::build(ImplantParams::ultra_congruent().with_element_size(2.0))?;
@@ -164,7 +164,7 @@ pub struct DriverOptions {
 ///     };
 ///     trial = trial.with_canonical(c, v)?;
 /// }
-/// let sim = simulate_trial(&model, &trial, &Preset::Lc, &DriverOptions::default())?
+/// let sim = simulate_trial(&model, &trial, &ScenarioPreset::Lc, &DriverOptions::default())?
 ///     .require_all_converged()?;
 /// let axial = sim.series(Series::ForceAxial);
 /// // Load control of SI: the contact carries the applied 1000 N (1e-3 N tolerance).
