@@ -24,7 +24,7 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Implant, Pose, Wrench};
+use arthro_geometry::{Implant, Pose, ToPose, Wrench};
 use nalgebra::{Matrix3, Point3, Vector3};
 use rayon::prelude::*;
 
@@ -348,19 +348,21 @@ impl<L: PressureLaw> ContactModel<L> {
         ContactCache::new(self.layer.len())
     }
 
-    /// Evaluates the contact with the femur at `pose` (femoral frame to tibial frame).
+    /// Evaluates the contact with the femur at `pose` (femoral frame to tibial frame): a
+    /// [`Pose`], or [`JointCoordinates`](arthro_geometry::JointCoordinates) as
+    /// [`ContactModel::evaluate_with_derivative`] takes them (any [`ToPose`]).
     ///
     /// # Errors
     /// [`ContactError::CacheMismatch`] when `cache` was built for another layer;
     /// [`ContactError::DeepOverlap`] when the femur lies deeper in the insert than the search
     /// window. Law failures are reported per element in [`ContactResult::failures`], not as an
     /// error.
-    pub fn evaluate(
+    pub fn evaluate<P: ToPose + ?Sized>(
         &self,
-        pose: &Pose,
+        pose: &P,
         cache: &mut ContactCache,
     ) -> Result<ContactResult, ContactError> {
-        let states = self.element_pass(pose, cache)?;
+        let states = self.element_pass(&pose.to_pose(), cache)?;
         Ok(self.reduce(&states))
     }
 

@@ -1,7 +1,7 @@
 //! The parametric implants of arthro-geometry at a gait-like axial force.
 
 use arthro_contact::{ContactModel, FreglyLaw, PressureLaw};
-use arthro_geometry::{Implant, Preset};
+use arthro_geometry::{Implant, ImplantPreset};
 
 fn model<L: PressureLaw>(implant: &Implant, law: L) -> ContactModel<L> {
     ContactModel::from_implant(implant, law).unwrap()
@@ -10,7 +10,10 @@ fn model<L: PressureLaw>(implant: &Implant, law: L) -> ContactModel<L> {
 #[test]
 fn parametric_implants_at_2000_n_are_symmetric_and_gait_like() {
     let mut peaks = Vec::new();
-    for preset in [Preset::UltraCongruent, Preset::CruciateRetaining] {
+    for preset in [
+        ImplantPreset::UltraCongruent,
+        ImplantPreset::CruciateRetaining,
+    ] {
         let implant = Implant::preset(preset).unwrap();
         let m = model(&implant, FreglyLaw::default());
         let mut cache = m.new_cache();
@@ -109,8 +112,8 @@ fn contact_force_is_continuous_across_the_condyle_edges() {
     // 10 MPa carries 4 N: a jump of that size shows in the second difference of the force
     // along ML steps of 1e-3 mm, while a continuous force (whose slope changes only where
     // elements enter contact at zero pressure or rays cross facet edges) stays well below it.
-    let rounded = Implant::preset(Preset::UltraCongruent).unwrap();
-    let mut params = Preset::UltraCongruent.params();
+    let rounded = Implant::preset(ImplantPreset::UltraCongruent).unwrap();
+    let mut params = ImplantPreset::UltraCongruent.params();
     params.femur.edge_radius_mm = 0.0;
     let sharp = Implant::build(params).unwrap();
     let (r, f) = ml_sweep_roughness(&rounded);
@@ -118,4 +121,27 @@ fn contact_force_is_continuous_across_the_condyle_edges() {
     println!("second difference: rounded {r:.4} N at {f:.0} N, sharp {s:.4} N at {fs:.0} N");
     assert!(s > 4.0, "the sharp edge shows its jumps ({s} N)");
     assert!(r < 1.0, "rounded edges: {r} N");
+}
+
+#[test]
+fn evaluate_takes_joint_coordinates_or_a_pose_with_the_same_result() {
+    // The two spellings of one pose, and the derivative pass at the same coordinates, give the
+    // same bits: all three run the same element pass on `q.to_pose()`.
+    let implant = Implant::build(
+        ImplantPreset::UltraCongruent
+            .params()
+            .with_element_size(2.0),
+    )
+    .unwrap();
+    let m = model(&implant, FreglyLaw::default());
+    let mut q = implant.nominal_coordinates();
+    q.si -= 0.3;
+    q.fe = 0.4;
+    let by_q = m.evaluate(&q, &mut m.new_cache()).unwrap();
+    let by_pose = m.evaluate(&q.to_pose(), &mut m.new_cache()).unwrap();
+    let (with_derivative, _) = m.evaluate_with_derivative(&q, &mut m.new_cache()).unwrap();
+    assert!(by_q.total.axial_force() > 0.0);
+    assert_eq!(by_q.wrench, by_pose.wrench);
+    assert_eq!(by_q.wrench, with_derivative.wrench);
+    assert_eq!(by_q.total.area, with_derivative.total.area);
 }

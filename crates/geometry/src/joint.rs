@@ -25,6 +25,34 @@ use crate::error::GeometryError;
 /// A rigid pose of the femoral component in the tibial-component frame (millimetres).
 pub type Pose = Isometry3<f64>;
 
+/// Where the femoral component is in the tibial frame, given either as a [`Pose`] or as
+/// [`JointCoordinates`] (through [`JointCoordinates::to_pose`]): what arthro-contact's
+/// `ContactModel::evaluate` accepts, so that the joint coordinates that
+/// `ContactModel::evaluate_with_derivative` takes work there too.
+///
+/// ```
+/// use arthro_geometry::{JointCoordinates, ToPose};
+/// let q = JointCoordinates::from_degrees_mm(30.0, 0.0, 5.0, 0.0, -2.0, 37.0);
+/// assert_eq!(ToPose::to_pose(&q), q.to_pose());
+/// assert_eq!(q.to_pose().to_pose(), q.to_pose());
+/// ```
+pub trait ToPose {
+    /// The pose of the femoral component in the tibial frame (mm).
+    fn to_pose(&self) -> Pose;
+}
+
+impl ToPose for Pose {
+    fn to_pose(&self) -> Pose {
+        *self
+    }
+}
+
+impl ToPose for JointCoordinates {
+    fn to_pose(&self) -> Pose {
+        JointCoordinates::to_pose(self)
+    }
+}
+
 /// The six degrees of freedom of the tibiofemoral joint, in the canonical order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Dof {

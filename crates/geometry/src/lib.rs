@@ -30,10 +30,10 @@
 //! An implant, placed at its nominal contact height, written to STL and read back:
 //!
 //! ```
-//! use arthro_geometry::{Implant, LengthUnit, MeshStats, Preset, StlOptions};
+//! use arthro_geometry::{Implant, LengthUnit, MeshStats, ImplantPreset, StlOptions};
 //! use arthro_geometry::stl::{parse_stl, write_stl_to};
 //!
-//! let implant = Implant::preset(Preset::UltraCongruent)?;
+//! let implant = Implant::preset(ImplantPreset::UltraCongruent)?;
 //! let pose = implant.nominal_coordinates().to_pose();
 //! let femur = implant.femur().transformed(&pose);
 //! let (lo, _) = femur.bounding_box().unwrap();
@@ -62,8 +62,8 @@ pub mod weld;
 pub mod wrench;
 
 pub use error::GeometryError;
-pub use implant::{Compartment, Implant, ImplantParams, Preset};
-pub use joint::{Dof, JointCoordinates, JointJacobian, Pose};
+pub use implant::{Compartment, Implant, ImplantParams, ImplantPreset};
+pub use joint::{Dof, JointCoordinates, JointJacobian, Pose, ToPose};
 pub use mesh::TriMesh;
 pub use mirror::{mirror_axial, mirror_point, mirror_pose, mirror_vector};
 pub use primitives::{CapSize, CylinderPatch, Facing, PlanePatch, SphereCap};
