@@ -66,7 +66,8 @@ pub use evaluate::{
     MAX_WINDOW_MM,
 };
 pub use law::{
-    FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw, foundation_modulus,
+    AnyLaw, FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw,
+    foundation_modulus,
 };
 pub use layer::{Compartment, InsertLayer, Orientation, Thickness};
 pub use surface::FemoralSurface;

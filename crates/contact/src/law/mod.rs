@@ -9,6 +9,7 @@
 //! - [`LinearLaw`]: `p = K d / h` (Bei and Fregly 2004; Fregly et al. 2008 eq. (1) with constant E).
 //! - [`FreglyLaw`]: Fregly et al. 2008 eq. (1) with the UHMWPE power-law modulus of eq. (3).
 //! - [`LogLaw`]: `p = -K ln(1 - d/h)`, the large-strain option of OpenSim-JAM.
+//! - [`AnyLaw`]: one of the three, chosen at run time.
 //!
 //! where `K = (1 - nu) E / ((1 + nu)(1 - 2 nu))` ([`foundation_modulus`]).
 
@@ -55,6 +56,52 @@ impl<L: PressureLaw + ?Sized> PressureLaw for &L {
 impl<L: PressureLaw + ?Sized> PressureLaw for Box<L> {
     fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError> {
         (**self).evaluate(depth, thickness)
+    }
+}
+
+/// One of the built-in pressure laws, chosen at run time (for example from a model file:
+/// arthro-scenarios' `JointModelSpec`). It evaluates exactly as the law it holds.
+///
+/// ```
+/// use arthro_contact::{AnyLaw, FreglyLaw, PressureLaw};
+/// let law = AnyLaw::from(FreglyLaw::default());
+/// assert_eq!(law.evaluate(0.1, 6.0).unwrap(), FreglyLaw::default().evaluate(0.1, 6.0).unwrap());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AnyLaw {
+    /// [`LinearLaw`].
+    Linear(LinearLaw),
+    /// [`LogLaw`].
+    Log(LogLaw),
+    /// [`FreglyLaw`].
+    Fregly(FreglyLaw),
+}
+
+impl PressureLaw for AnyLaw {
+    fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError> {
+        match self {
+            AnyLaw::Linear(l) => l.evaluate(depth, thickness),
+            AnyLaw::Log(l) => l.evaluate(depth, thickness),
+            AnyLaw::Fregly(l) => l.evaluate(depth, thickness),
+        }
+    }
+}
+
+impl From<LinearLaw> for AnyLaw {
+    fn from(law: LinearLaw) -> Self {
+        AnyLaw::Linear(law)
+    }
+}
+
+impl From<LogLaw> for AnyLaw {
+    fn from(law: LogLaw) -> Self {
+        AnyLaw::Log(law)
+    }
+}
+
+impl From<FreglyLaw> for AnyLaw {
+    fn from(law: FreglyLaw) -> Self {
+        AnyLaw::Fregly(law)
     }
 }
 
