@@ -14,14 +14,10 @@ pub enum Error {
         /// The underlying error.
         source: std::io::Error,
     },
-    /// An implant manifest (`implant.toml`) is missing, malformed or inconsistent: fix the file.
-    #[error("implant manifest {path}: {message}")]
-    Manifest {
-        /// The manifest.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
+    /// A joint-model file (`implant.toml`, arthro-scenarios' `JointModelSpec`) is missing,
+    /// malformed or cannot be built: fix the named key of the file.
+    #[error(transparent)]
+    Model(#[from] arthro::scenarios::ModelSpecError),
     /// A trial file could not be read or does not hold what the study needs.
     #[error(transparent)]
     Data(#[from] arthro::data::DataError),

@@ -1,15 +1,17 @@
 //! The implant a study runs on: the parametric ultra-congruent preset of arthro-geometry, or a
-//! directory with two STL surfaces and a manifest.
+//! joint-model file (arthro-scenarios' `JointModelSpec`, the format of `arthro simulate
+//! --model`, `docs/joint-model.md`) in a directory or given itself.
 //!
 //! ## The implant directory
 //!
 //! ```text
 //! DIR/femur.stl      the femoral component's contact surface (femoral frame)
 //! DIR/insert.stl     the insert's articular surface (tibial implant frame)
-//! DIR/implant.toml   the manifest
+//! DIR/implant.toml   the joint-model file
 //! ```
 //!
-//! The manifest (TOML):
+//! `implant.toml` is a joint-model file, or an implant manifest of the earlier format, which
+//! arthro-scenarios still reads (an STL implant on the Fregly et al. 2008 law):
 //!
 //! ```toml
 //! unit = "m"                  # length unit of both STL files: "m" or "mm" (required)
@@ -24,29 +26,29 @@
 //! rotation_deg = [0.0, 0.0, 0.0]
 //! ```
 //!
-//! A placement maps a point `p` of the STL (after the unit conversion) to `R p + t`, with
-//! `t = translation_mm` and `R = Rz(c) Ry(b) Rx(a)` for `rotation_deg = [a, b, c]` (rotations
-//! about the fixed x, y, z axes, applied in that order; nalgebra's `from_euler_angles`).
-//! The tibial implant frame is that of arthro (right knee): +x lateral, +y anterior,
-//! +z superior; at zero joint coordinates the femoral frame coincides with it.
+//! (in the current format: `[implant]` with `kind = "stl"`, `femur`, `insert`, `unit`,
+//! `insert_thickness_mm` and the tables `[implant.femur_placement]`,
+//! `[implant.insert_placement]`). A placement maps a point `p` of the STL (after the unit
+//! conversion) to `R p + t`, with `t = translation_mm` and `R = Rz(c) Ry(b) Rx(a)` for
+//! `rotation_deg = [a, b, c]` (`arthro_scenarios::Placement`). The tibial implant frame is
+//! that of arthro (right knee): +x lateral, +y anterior, +z superior; at zero joint
+//! coordinates the femoral frame coincides with it.
 //!
-//! Instead of a directory, `--implant` also takes the manifest file itself (a path ending in
-//! `.toml`); its optional keys `femur_stl` and `insert_stl` then name the two STL files,
-//! relative to the manifest's directory (default `femur.stl` and `insert.stl` there).
+//! Instead of a directory, `--implant` also takes the file itself (a path ending in `.toml`);
+//! in the earlier format its optional keys `femur_stl` and `insert_stl` then name the two STL
+//! files, relative to the file's directory (default `femur.stl` and `insert.stl` there).
 //! `reproductions/implants/cams-innex.toml` is such a manifest for the CAMS-Knee Innex FIXUC
 //! surfaces in `../shared/data/implants/cams-innex/` (beside the checkout):
-//! `--implant reproductions/implants/cams-innex.toml`.
+//! `--implant reproductions/implants/cams-innex.toml`. The studies take the implant, the law
+//! and the contact options of the file; a file with ligaments or a start pose is refused
+//! (those are `arthro simulate`'s).
 
 use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
-use arthro::contact::nalgebra::{Rotation3, Translation3, UnitQuaternion, Vector3};
-use arthro::contact::{
-    ContactModel, ContactOptions, FemoralSurface, FreglyLaw, InsertLayer, Thickness,
-};
-use arthro::geometry::implant::{Implant, Preset};
-use arthro::geometry::{LengthUnit, Pose, StlOptions, TriMesh, read_stl};
-use serde::Deserialize;
+use arthro::contact::{AnyLaw, ContactModel, ContactOptions};
+use arthro::geometry::implant::{Implant, ImplantPreset};
+use arthro::scenarios::{BuildOptions, ImplantSpec, JointModelSpec, LawSpec, PresetImplant};
 
 use crate::Error;
 
@@ -55,8 +57,8 @@ use crate::Error;
 pub enum ImplantSource {
     /// The parametric ultra-congruent preset of arthro-geometry (`ultra-congruent`).
     UltraCongruent,
-    /// A directory with `femur.stl`, `insert.stl` and `implant.toml`, or a manifest file
-    /// (`.toml`) naming its STL files.
+    /// A directory with `femur.stl`, `insert.stl` and `implant.toml`, or a joint-model file
+    /// (`.toml`).
     Dir(PathBuf),
 }
 
@@ -65,7 +67,7 @@ impl FromStr for ImplantSource {
 
     /// `ultra-congruent`, or any other text as a directory path.
     fn from_str(s: &str) -> Result<Self, Error> {
-        if s == Preset::UltraCongruent.name() {
+        if s == ImplantPreset::UltraCongruent.name() {
             Ok(Self::UltraCongruent)
         } else if s.is_empty() {
             Err(Error::Input(
@@ -73,107 +75,6 @@ impl FromStr for ImplantSource {
             ))
         } else {
             Ok(Self::Dir(PathBuf::from(s)))
-        }
-    }
-}
-
-/// A rigid placement of an STL surface: translation (mm) and fixed-axis rotations (deg).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-pub struct Placement {
-    /// Translation, mm.
-    #[serde(default)]
-    pub translation_mm: [f64; 3],
-    /// Rotations about x, y, z (applied in that order), degrees.
-    #[serde(default)]
-    pub rotation_deg: [f64; 3],
-}
-
-impl Placement {
-    /// The placement as a pose (mm, radians inside).
-    pub fn pose(&self) -> Pose {
-        let [a, b, c] = self.rotation_deg.map(f64::to_radians);
-        let r = Rotation3::from_euler_angles(a, b, c);
-        Pose::from_parts(
-            Translation3::from(Vector3::from(self.translation_mm)),
-            UnitQuaternion::from_rotation_matrix(&r),
-        )
-    }
-}
-
-/// The `implant.toml` manifest of an implant directory (see the module docs).
-#[derive(Debug, Clone, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Manifest {
-    /// Length unit of both STL files: `m` or `mm`.
-    pub unit: String,
-    /// Polyethylene thickness under every insert element, mm.
-    pub insert_thickness_mm: f64,
-    /// Placement of `femur.stl` in the femoral frame.
-    #[serde(default)]
-    pub femur: Placement,
-    /// Placement of `insert.stl` in the tibial implant frame.
-    #[serde(default)]
-    pub insert: Placement,
-    /// The femoral STL, relative to the manifest's directory (default `femur.stl`).
-    #[serde(default)]
-    pub femur_stl: Option<PathBuf>,
-    /// The insert STL, relative to the manifest's directory (default `insert.stl`).
-    #[serde(default)]
-    pub insert_stl: Option<PathBuf>,
-}
-
-impl Manifest {
-    /// Parses and checks a manifest's text.
-    ///
-    /// # Errors
-    /// [`Error::Manifest`] (path `implant.toml`) for bad TOML, an unknown unit, a thickness
-    /// that is not positive and finite, or non-finite placements.
-    pub fn parse(text: &str) -> Result<Self, Error> {
-        Self::parse_at(text, Path::new("implant.toml"))
-    }
-
-    fn parse_at(text: &str, path: &Path) -> Result<Self, Error> {
-        let bad = |message: String| Error::Manifest {
-            path: path.to_path_buf(),
-            message,
-        };
-        let m: Manifest = toml::from_str(text).map_err(|e| bad(e.to_string()))?;
-        m.length_unit().map_err(bad)?;
-        if !(m.insert_thickness_mm.is_finite() && m.insert_thickness_mm > 0.0) {
-            return Err(bad(format!(
-                "insert_thickness_mm = {} must be a positive number of mm",
-                m.insert_thickness_mm
-            )));
-        }
-        for (name, p) in [("femur", m.femur), ("insert", m.insert)] {
-            if !p
-                .translation_mm
-                .iter()
-                .chain(&p.rotation_deg)
-                .all(|v| v.is_finite())
-            {
-                return Err(bad(format!("[{name}] placement values must be finite")));
-            }
-        }
-        Ok(m)
-    }
-
-    /// Reads and checks `path`.
-    ///
-    /// # Errors
-    /// [`Error::Io`] reading, else as [`Manifest::parse`].
-    pub fn read(path: &Path) -> Result<Self, Error> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::parse_at(&text, path)
-    }
-
-    /// The STL length unit.
-    fn length_unit(&self) -> Result<LengthUnit, String> {
-        match self.unit.as_str() {
-            "m" => Ok(LengthUnit::Metre),
-            "mm" => Ok(LengthUnit::Millimetre),
-            other => Err(format!("unit = {other:?}: expected \"m\" or \"mm\"")),
         }
     }
 }
@@ -203,10 +104,30 @@ impl ElementSizes {
 /// A contact model ready for the solver, and what it is.
 #[derive(Debug)]
 pub struct LoadedImplant {
-    /// Contact model: insert layer, femoral surface, the Fregly et al. 2008 law.
-    pub model: ContactModel<FreglyLaw>,
+    /// Contact model: insert layer, femoral surface, the pressure law (the Fregly et al. 2008
+    /// law unless a joint-model file names another).
+    pub model: ContactModel<AnyLaw>,
     /// One line saying what the implant is (for the report).
     pub description: String,
+}
+
+/// The joint-model specification of a parametric preset at `sizes` (Fregly et al. 2008 law).
+pub fn preset_spec(preset: ImplantPreset, sizes: ElementSizes) -> JointModelSpec {
+    JointModelSpec::new(ImplantSpec::Preset(PresetImplant {
+        femur_element_size_mm: Some(sizes.femur_mm),
+        insert_element_size_mm: Some(sizes.insert_mm),
+        ..PresetImplant::new(preset)
+    }))
+}
+
+/// `model` with serial contact passes: studies parallelise over simulations instead (the
+/// results are the same bits either way).
+fn serial(model: &ContactModel<AnyLaw>) -> Result<ContactModel<AnyLaw>, Error> {
+    let options = ContactOptions {
+        parallel: false,
+        ..*model.options()
+    };
+    Ok(model.clone().with_options(options)?)
 }
 
 /// The contact model of a parametric preset at `sizes` with the Fregly et al. (2008) law and
@@ -216,36 +137,37 @@ pub struct LoadedImplant {
 /// # Errors
 /// Building the meshes or the contact model.
 pub fn preset_model(
-    preset: Preset,
+    preset: ImplantPreset,
     sizes: ElementSizes,
-) -> Result<(ContactModel<FreglyLaw>, Implant), Error> {
-    let mut params = preset.params();
-    params.femur.element_size_mm = sizes.femur_mm;
-    params.insert.element_size_mm = sizes.insert_mm;
-    let implant = Implant::build(params)?;
-    let model = ContactModel::from_implant(&implant, FreglyLaw::default())?.with_options(
-        ContactOptions {
-            parallel: false,
-            ..ContactOptions::default()
-        },
-    )?;
-    Ok((model, implant))
+) -> Result<(ContactModel<AnyLaw>, Implant), Error> {
+    let built = preset_spec(preset, sizes).build(&BuildOptions::default())?;
+    let implant = built
+        .implant
+        .ok_or_else(|| Error::Input("a preset builds its implant".into()))?;
+    Ok((serial(built.model.contact())?, implant))
 }
 
-/// Builds the contact model of `source` with the Fregly et al. (2008) UHMWPE law
-/// ([`FreglyLaw::default`]). `sizes` applies to the parametric preset only; STL surfaces are
-/// used as meshed. Contact passes run serially: studies parallelise over simulations instead.
+/// The joint-model file of an implant directory (`DIR/implant.toml`), or the file itself.
+fn model_file(path: &Path) -> PathBuf {
+    if path.extension().is_some_and(|e| e == "toml") {
+        path.to_path_buf()
+    } else {
+        path.join("implant.toml")
+    }
+}
+
+/// Builds the contact model of `source`: the preset with the Fregly et al. (2008) UHMWPE law
+/// at `sizes`, or the joint-model file's implant, law and contact options (`sizes` applies to
+/// a preset in the file whose element sizes it does not give; STL surfaces are used as
+/// meshed). Contact passes run serially: studies parallelise over simulations instead.
 ///
 /// # Errors
-/// Reading the manifest or the STL files, or building the meshes and the contact model.
+/// Reading the file or the STL files, a file with ligaments or a start pose, or building the
+/// meshes and the contact model.
 pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant, Error> {
-    let serial = ContactOptions {
-        parallel: false,
-        ..ContactOptions::default()
-    };
     match source {
         ImplantSource::UltraCongruent => {
-            let (model, implant) = preset_model(Preset::UltraCongruent, sizes)?;
+            let (model, implant) = preset_model(ImplantPreset::UltraCongruent, sizes)?;
             let description = format!(
                 "parametric ultra-congruent implant (arthro-geometry preset), elements {} mm \
                  femur ({} triangles), {} mm insert ({} triangles)",
@@ -257,38 +179,50 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
             Ok(LoadedImplant { model, description })
         }
         ImplantSource::Dir(path) => {
-            let (manifest_path, dir) = if path.extension().is_some_and(|e| e == "toml") {
-                let dir = path.parent().map_or_else(PathBuf::new, Path::to_path_buf);
-                (path.clone(), dir)
-            } else {
-                (path.join("implant.toml"), path.clone())
+            let file = model_file(path);
+            let mut spec = JointModelSpec::from_path(&file)?;
+            if !spec.ligaments.is_empty() || spec.start.is_some() {
+                return Err(Error::Input(format!(
+                    "{}: the studies take the implant, law and contact of a joint-model file; \
+                     its ligaments and start pose are arthro simulate's (remove them)",
+                    file.display()
+                )));
+            }
+            if let ImplantSpec::Preset(p) = &mut spec.implant
+                && p.element_size_mm.is_none()
+            {
+                p.femur_element_size_mm.get_or_insert(sizes.femur_mm);
+                p.insert_element_size_mm.get_or_insert(sizes.insert_mm);
+            }
+            let built = spec
+                .build(&BuildOptions::default())
+                .map_err(|e| e.in_file(&file))?;
+            let model = serial(built.model.contact())?;
+            let mut description = match &spec.implant {
+                ImplantSpec::Stl(stl) => format!(
+                    "STL surfaces of {} ({} femoral, {} insert triangles, uniform {} mm layer)",
+                    file.display(),
+                    model.surface().len(),
+                    model.layer().len(),
+                    stl.insert_thickness_mm
+                ),
+                ImplantSpec::Preset(p) => {
+                    let params = p.params();
+                    format!(
+                        "parametric {} implant (arthro-geometry preset) of {}, elements {} mm \
+                         femur ({} triangles), {} mm insert ({} triangles)",
+                        p.preset.name(),
+                        file.display(),
+                        params.femur.element_size_mm,
+                        model.surface().len(),
+                        params.insert.element_size_mm,
+                        model.layer().len()
+                    )
+                }
             };
-            let manifest = Manifest::read(&manifest_path)?;
-            let unit = manifest.length_unit().map_err(|message| Error::Manifest {
-                path: manifest_path.clone(),
-                message,
-            })?;
-            let read = |name: &Path, placement: &Placement| -> Result<TriMesh, Error> {
-                let (mesh, _) = read_stl(dir.join(name), &StlOptions::new(unit))?;
-                Ok(mesh.transformed(&placement.pose()))
-            };
-            let femur_stl = manifest.femur_stl.clone().unwrap_or("femur.stl".into());
-            let insert_stl = manifest.insert_stl.clone().unwrap_or("insert.stl".into());
-            let femur = read(&femur_stl, &manifest.femur)?;
-            let insert = read(&insert_stl, &manifest.insert)?;
-            let mut layer =
-                InsertLayer::new(&insert, Thickness::Uniform(manifest.insert_thickness_mm))?;
-            layer.orient_toward(&Vector3::z());
-            let model =
-                ContactModel::new(layer, FemoralSurface::new(&femur)?, FreglyLaw::default())
-                    .with_options(serial)?;
-            let description = format!(
-                "STL surfaces of {} ({} femoral, {} insert triangles, uniform {} mm layer)",
-                manifest_path.display(),
-                femur.len(),
-                insert.len(),
-                manifest.insert_thickness_mm
-            );
+            if spec.law != LawSpec::default() {
+                description.push_str(&format!(", {} law {:?}", spec.law.kind(), spec.law));
+            }
             Ok(LoadedImplant { model, description })
         }
     }
@@ -299,18 +233,18 @@ mod tests {
     use super::*;
 
     #[test]
-    fn manifest_rejects_unknown_units_and_bad_thickness() {
-        assert!(Manifest::parse("unit = \"in\"\ninsert_thickness_mm = 6\n").is_err());
-        assert!(Manifest::parse("unit = \"mm\"\ninsert_thickness_mm = 0\n").is_err());
-        assert!(Manifest::parse("unit = \"mm\"\ninsert_thickness_mm = 6\nfoo = 1\n").is_err());
-    }
-
-    #[test]
     fn the_cams_innex_example_manifest_parses() {
         let text = include_str!("../implants/cams-innex.toml");
-        let m = Manifest::parse(text).unwrap();
-        assert_eq!(m.unit, "m");
-        assert_eq!(m.femur.translation_mm, [0.0, -8.0, -15.0]);
+        let m = JointModelSpec::from_toml_str(text).unwrap();
+        let ImplantSpec::Stl(stl) = m.implant else {
+            panic!("an STL implant")
+        };
+        assert_eq!(stl.unit, arthro::geometry::LengthUnit::Metre);
+        assert_eq!(
+            stl.femur_placement.unwrap().translation_mm,
+            [0.0, -8.0, -15.0]
+        );
+        assert_eq!(m.law, LawSpec::default());
     }
 
     #[test]
@@ -335,11 +269,66 @@ mod tests {
     #[test]
     fn placement_rotates_about_fixed_axes_then_translates() {
         // 90 deg about z takes +x to +y (right-hand rule); then the translation is added.
-        let p = Placement {
+        let p = arthro::scenarios::Placement {
             translation_mm: [1.0, 2.0, 3.0],
             rotation_deg: [0.0, 0.0, 90.0],
         };
         let q = p.pose() * arthro::contact::nalgebra::Point3::new(1.0, 0.0, 0.0);
         assert!((q - arthro::contact::nalgebra::Point3::new(1.0, 3.0, 3.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn the_studies_and_arthro_simulate_run_one_model_file_to_the_same_bits() {
+        // One model file (STL surfaces of the coarse preset, placed, Fregly law) read by the
+        // studies' loader (serial contact passes) and as `arthro simulate --model` reads it
+        // (arthro-scenarios' `JointModelSpec::load`, parallel passes): the LDCS run of the
+        // documented six-frame trial (docs/simulate.md) writes the same CSV bytes.
+        use arthro::data::Trial;
+        use arthro::geometry::{LengthUnit, write_stl};
+        use arthro::scenarios::{DriverOptions, ScenarioPreset, simulate_trial};
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let implant = Implant::build(
+            ImplantPreset::UltraCongruent
+                .params()
+                .with_element_size(2.0),
+        )
+        .unwrap();
+        write_stl(d.join("femur.stl"), implant.femur(), LengthUnit::Millimetre).unwrap();
+        write_stl(
+            d.join("insert.stl"),
+            implant.insert(),
+            LengthUnit::Millimetre,
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("implant.toml"),
+            "[implant]\nkind = \"stl\"\nfemur = \"femur.stl\"\ninsert = \"insert.stl\"\nunit = \"mm\"\ninsert_thickness_mm = 6.0\n\n[implant.insert_placement]\nrotation_deg = [0.0, 0.0, 0.5]\n\n[law]\nkind = \"fregly\"\n",
+        )
+        .unwrap();
+        std::fs::write(
+            d.join("trial.csv"),
+            "time_s,fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,si_mm,force_ml_N,force_ap_N,force_si_N,moment_fe_Nm,moment_aa_Nm,moment_ie_Nm\n0,0,0,0,0,0,37.2,0,-20,-800,0,0.5,-0.5\n0.01,5,0,0.5,0,-0.2,37.2,0,-15,-1000,0,1,-0.3\n0.02,10,0,1,0,-0.4,37.2,0,-10,-1200,0,1.5,0\n0.03,15,0,1.5,0,-0.6,37.2,0,-5,-1300,0,1.5,0.3\n",
+        )
+        .unwrap();
+        let trial = Trial::read_csv(d.join("trial.csv")).unwrap();
+        let study = load(&ImplantSource::Dir(d.to_path_buf()), ElementSizes::COARSE).unwrap();
+        assert!(!study.model.options().parallel);
+        let study_model = arthro::scenarios::JointModel::new(study.model);
+        let cli = JointModelSpec::load(d.join("implant.toml"), &BuildOptions::default()).unwrap();
+        assert!(cli.model.contact().options().parallel);
+        let run = |model: &arthro::scenarios::JointModel<AnyLaw>, out: &str| {
+            let sim = simulate_trial(
+                model,
+                &trial,
+                &ScenarioPreset::Ldcs,
+                &DriverOptions::default(),
+            )
+            .unwrap();
+            assert!(sim.failures().is_empty());
+            sim.output.write_csv_atomic(d.join(out)).unwrap();
+            std::fs::read(d.join(out)).unwrap()
+        };
+        assert_eq!(run(&study_model, "study.csv"), run(&cli.model, "cli.csv"));
     }
 }

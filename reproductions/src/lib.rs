@@ -12,15 +12,17 @@
 //! | [`tibial_slope`] | Guo et al. 2024 (papers.md C): posterior tibial slope sweep, joint-level | runs |
 //!
 //! Implants come from [`implant`]: the parametric ultra-congruent preset, or a directory with
-//! `femur.stl`, `insert.stl` and an `implant.toml` manifest.
+//! `femur.stl`, `insert.stl` and an `implant.toml` joint-model file (arthro-scenarios'
+//! `JointModelSpec`, also the earlier manifest format).
 //!
 //! ```
-//! use reproductions::implant::{ImplantSource, Manifest};
+//! use reproductions::implant::ImplantSource;
+//! use arthro::scenarios::{ImplantSpec, JointModelSpec};
 //!
 //! let source: ImplantSource = "ultra-congruent".parse()?;
 //! assert_eq!(source, ImplantSource::UltraCongruent);
-//! let m = Manifest::parse("unit = \"mm\"\ninsert_thickness_mm = 6.0\n")?;
-//! assert_eq!(m.insert_thickness_mm, 6.0);
+//! let m = JointModelSpec::from_toml_str("unit = \"mm\"\ninsert_thickness_mm = 6.0\n")?;
+//! assert!(matches!(m.implant, ImplantSpec::Stl(s) if s.insert_thickness_mm == 6.0));
 //! # Ok::<(), reproductions::Error>(())
 //! ```
 #![deny(missing_docs)]

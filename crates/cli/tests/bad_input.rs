@@ -531,7 +531,10 @@ fn scenario_files_refuse_unknown_keys_and_steep_springs() {
         ],
         d,
     );
-    assert!(err.contains("nan.toml") && err.contains("[start]"), "{err}");
+    assert!(
+        err.contains("nan.toml") && err.contains("start.si_mm"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -557,4 +560,62 @@ fn a_simulated_frame_deeper_than_the_window_is_marked_failed_with_the_reason() {
     );
     assert!(err.contains("deeper than the search window"), "{err}");
     assert!(err.contains("1 of 1 frames failed"), "{err}");
+}
+
+#[test]
+fn model_file_errors_name_the_file_and_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(d.join("trial.csv"), "time_s,fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,si_mm,force_ml_N,force_ap_N,force_si_N,moment_fe_Nm,moment_aa_Nm,moment_ie_Nm\n0,0,0,0,0,0,37,0,0,-1000,0,0,0\n").unwrap();
+    let head = "[implant]\nkind = \"preset\"\npreset = \"ultra-congruent\"\nelement_size_mm = 2.0\n\n[law]\nkind = \"fregly\"\n";
+    let ligament = |stiffness: &str| {
+        format!(
+            "\n[[ligament]]\nname = \"L{stiffness}\"\nstiffness_N = {stiffness}\ntransition_strain = 0.06\nfemoral_point_mm = [40.0, 0.0, 0.0]\ntibial_point_mm = [45.0, -5.0, -30.0]\nslack_length_mm = 45.0\n"
+        )
+    };
+    let cases = [
+        (
+            format!("{head}{}{}", ligament("2000"), ligament("\"stiff\"")),
+            "key `ligament[1].stiffness_N` (line 20, column 15)",
+        ),
+        (
+            format!("{head}{}{}", ligament("2000"), ligament("-1")),
+            "key `ligament[1].stiffness_N`",
+        ),
+        (
+            head.replace("kind = \"fregly\"", "kind = \"linear\"\nmodulus_MPa = 0"),
+            "key `law.modulus_MPa`",
+        ),
+        (
+            head.replace("preset = \"ultra-congruent\"", "preset = \"ultra\""),
+            "key `implant.preset`",
+        ),
+        (
+            "[implant]\nkind = \"stl\"\nfemur = \"gone.stl\"\ninsert = \"gone.stl\"\nunit = \"mm\"\ninsert_thickness_mm = 6\n\n[law]\nkind = \"fregly\"\n".into(),
+            "key `implant.femur`",
+        ),
+        (
+            "unit = \"mm\"\ninsert_thickness_mm = -6\n".into(),
+            "key `insert_thickness_mm`",
+        ),
+    ];
+    for (text, want) in cases {
+        std::fs::write(d.join("m.toml"), &text).unwrap();
+        let err = fails(
+            &[
+                "simulate",
+                "--model",
+                "m.toml",
+                "--trial",
+                "trial.csv",
+                "--scenario",
+                "dc",
+                "-o",
+                "o.csv",
+            ],
+            d,
+        );
+        assert!(err.contains("joint model file m.toml"), "{err}");
+        assert!(err.contains(want), "{want}: {err}");
+    }
 }

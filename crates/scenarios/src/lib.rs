@@ -2,7 +2,7 @@
 //!
 //! A knee joint model and the trial driver that runs it. Most users want two things:
 //! [`JointModel`] (an arthro-contact model plus named ligaments) and [`simulate_trial`], which
-//! drives it through a whole [`arthro_data::Trial`] under a control [`Preset`] (`lc`, `dc`,
+//! drives it through a whole [`arthro_data::Trial`] under a control [`ScenarioPreset`] (`lc`, `dc`,
 //! `ldcs`, ...) and returns a [`SimulatedTrial`]: per-frame status, the output trial, and typed
 //! series ([`SimulatedTrial::series`] with a [`Series`]). [`simulate_batch`] runs many trials in
 //! parallel with a [`Progress`] callback. The README's example runs a five-frame trial start to
@@ -56,12 +56,13 @@ pub mod filter;
 pub mod joint_model;
 mod kinematics;
 pub mod ligament;
+pub mod model_spec;
 pub mod solver;
 pub mod spec;
 pub mod spring;
 
 pub use contact_model::ContactJointModel;
-pub use control::{Control, FrameTargets, Preset, Scenario, Wrench};
+pub use control::{Control, FrameTargets, Scenario, ScenarioPreset, Wrench};
 pub use driver::{
     DriverOptions, FrameReport, Progress, ScenarioBuilder, Series, SimulatedTrial, TrialJob,
     frame_targets, simulate_batch, simulate_trial, solve_frame_with_restarts, trial_from_targets,
@@ -70,6 +71,10 @@ pub use error::ScenarioError;
 pub use filter::low_pass_trial;
 pub use joint_model::{JointForces, JointModel, NamedLigament};
 pub use ligament::{BlankevoortLaw, Ligament, LigamentState};
+pub use model_spec::{
+    BuildFailure, BuildOptions, BuiltJointModel, ContactSpec, ImplantSpec, JointModelSpec, LawSpec,
+    LigamentSlack, LigamentSpec, ModelSpecError, Placement, PoseSpec, PresetImplant, StlImplant,
+};
 pub use solver::{
     Combined, ContactState, FrameSolution, FrameStatus, JointForceModel, ModelResponse,
     SolverOptions, solve_frame,

@@ -5,9 +5,9 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use arthro::contact::nalgebra::Vector3;
-use arthro::contact::{ContactModel, FreglyLaw};
+use arthro::contact::{AnyLaw, ContactModel};
 use arthro::data::Trial;
-use arthro::geometry::implant::Preset;
+use arthro::geometry::implant::ImplantPreset;
 use arthro::scenarios::{FrameTargets, Wrench, frame_targets};
 use datasets_synthetic as synth;
 
@@ -48,7 +48,7 @@ impl FromStr for FreglyImplant {
 #[derive(Debug)]
 pub(crate) struct StudyImplant {
     /// Insert layer, femoral surface, Fregly et al. 2008 law (nu = 0.46).
-    pub model: ContactModel<FreglyLaw>,
+    pub model: ContactModel<AnyLaw>,
     /// One line for the report.
     pub description: String,
     /// Where the first frame of the nominal simulation starts in SI (mm), when the trial's
@@ -68,7 +68,8 @@ pub(crate) fn load_implant(
 ) -> Result<StudyImplant, Error> {
     match source {
         FreglyImplant::CruciateRetaining => {
-            let (model, implant) = crate::implant::preset_model(Preset::CruciateRetaining, sizes)?;
+            let (model, implant) =
+                crate::implant::preset_model(ImplantPreset::CruciateRetaining, sizes)?;
             let p = implant.params();
             let description = format!(
                 "parametric cruciate-retaining implant (arthro-geometry preset, PFC Sigma CR-like): \

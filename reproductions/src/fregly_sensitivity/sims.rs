@@ -1,7 +1,7 @@
 //! The simulations of the study: the cases, how each builds its frames, and the series each
 //! gives back (through arthro-scenarios' trial driver and `simulate_batch`).
 
-use arthro::contact::FreglyLaw;
+use arthro::contact::AnyLaw;
 use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::{Dof, JointCoordinates};
 use arthro::scenarios::{
@@ -293,14 +293,14 @@ pub(crate) use crate::study::solver_options;
 
 /// Runs `plans` on `trial` in parallel (arthro-scenarios' `simulate_batch`), in order.
 pub(crate) fn run_batch(
-    model: &JointModel<FreglyLaw>,
+    model: &JointModel<AnyLaw>,
     trial: &Trial,
     plans: &[Plan<'_>],
     start: Option<JointCoordinates>,
     what: &str,
     progress: bool,
 ) -> Vec<Run> {
-    let jobs: Vec<TrialJob<'_, FreglyLaw>> = plans
+    let jobs: Vec<TrialJob<'_, AnyLaw>> = plans
         .iter()
         .map(|p| TrialJob {
             name: p.case.name(),

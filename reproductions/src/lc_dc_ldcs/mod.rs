@@ -19,9 +19,9 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 use std::time::Instant;
 
-use arthro::contact::FreglyLaw;
+use arthro::contact::AnyLaw;
 use arthro::scenarios::driver::trial_name;
-use arthro::scenarios::{Preset, Progress, TrialJob, simulate_batch};
+use arthro::scenarios::{Progress, ScenarioPreset, TrialJob, simulate_batch};
 
 use crate::Error;
 use crate::implant::LoadedImplant;
@@ -30,16 +30,17 @@ pub use inputs::{TrialInput, load_trials};
 pub use job::{Job, QUICK_TRIALS};
 
 /// The three scenarios of the paper's Table 1, in report order.
-pub const SCENARIOS: [Preset; 3] = [Preset::Lc, Preset::Dc, Preset::Ldcs];
+pub const SCENARIOS: [ScenarioPreset; 3] =
+    [ScenarioPreset::Lc, ScenarioPreset::Dc, ScenarioPreset::Ldcs];
 
 /// Column label of a scenario in the tables: `LC`, `DC`, `LDCS`.
-pub fn label(preset: Preset) -> &'static str {
+pub fn label(preset: ScenarioPreset) -> &'static str {
     match preset {
-        Preset::Lc => "LC",
-        Preset::Dc => "DC",
-        Preset::Ldcs => "LDCS",
-        Preset::FreglyDisplacement => "FreglyDisplacement",
-        Preset::FreglyLoad => "FreglyLoad",
+        ScenarioPreset::Lc => "LC",
+        ScenarioPreset::Dc => "DC",
+        ScenarioPreset::Ldcs => "LDCS",
+        ScenarioPreset::FreglyDisplacement => "FreglyDisplacement",
+        ScenarioPreset::FreglyLoad => "FreglyLoad",
     }
 }
 
@@ -180,7 +181,7 @@ pub(crate) fn simulate_all(
     let jobs: Vec<(usize, usize)> = (0..filtered.len())
         .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
         .collect();
-    let batch: Vec<TrialJob<'_, FreglyLaw>> = jobs
+    let batch: Vec<TrialJob<'_, AnyLaw>> = jobs
         .iter()
         .map(|&(t, s)| TrialJob {
             name: trial_name(&filtered[t].measured),

@@ -1,7 +1,7 @@
 //! One model of the sweep: the implant's contact plus the ligament bundles on the component
 //! at one slope, and the scenario: flexion prescribed, the other five DOFs under the loads.
 
-use arthro::contact::{ContactModel, FreglyLaw};
+use arthro::contact::{AnyLaw, ContactModel};
 use arthro::data::{CanonicalChannel, Trial};
 use arthro::geometry::JointCoordinates;
 use arthro::scenarios::{
@@ -18,10 +18,10 @@ use crate::Error;
 /// # Errors
 /// A bundle the ligament law refuses, or a repeated name.
 pub fn joint_model(
-    contact: &ContactModel<FreglyLaw>,
+    contact: &ContactModel<AnyLaw>,
     bundles: &[Bundle],
     slope: &SlopeTransform,
-) -> Result<JointModel<FreglyLaw>, Error> {
+) -> Result<JointModel<AnyLaw>, Error> {
     let mut model = JointModel::new(contact.clone());
     for b in bundles {
         model = model
@@ -109,7 +109,7 @@ mod tests {
     use crate::implant::{ElementSizes, ImplantSource, load};
     use crate::tibial_slope::ligaments::bundles;
     use arthro::contact::nalgebra::Vector3;
-    use arthro::geometry::implant::Preset;
+    use arthro::geometry::implant::ImplantPreset;
     use arthro::scenarios::Wrench;
     use arthro::scenarios::{FrameStatus, solve_frame};
 
@@ -119,7 +119,7 @@ mod tests {
     #[test]
     fn a_single_frame_converges_with_ligaments_and_contact_at_both_ends_of_the_sweep() {
         let implant = load(&ImplantSource::UltraCongruent, ElementSizes::COARSE).unwrap();
-        let params = Preset::UltraCongruent.params();
+        let params = ImplantPreset::UltraCongruent.params();
         let b = bundles(&params, &SlopeTransform::k5r(7.0)).unwrap();
         let measured = Wrench::new(
             Vector3::new(-10.0, -150.0, -2000.0),

@@ -3,7 +3,7 @@
 
 use std::time::Instant;
 
-use arthro::contact::FreglyLaw;
+use arthro::contact::AnyLaw;
 use arthro::data::CanonicalChannel;
 use arthro::geometry::JointCoordinates;
 use arthro::scenarios::{
@@ -112,7 +112,7 @@ pub(crate) fn simulate(
 ) -> Result<Batch, Error> {
     let transforms: Vec<SlopeTransform> =
         slopes_deg.iter().map(|s| SlopeTransform::k5r(*s)).collect();
-    let models: Vec<JointModel<FreglyLaw>> = transforms
+    let models: Vec<JointModel<AnyLaw>> = transforms
         .iter()
         .map(|t| joint_model(&implant.model, bundles, t))
         .collect::<Result<_, _>>()?;

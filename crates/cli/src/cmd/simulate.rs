@@ -1,31 +1,30 @@
 //! `arthro simulate`: a trial, frame by frame, on a joint model under a control scenario.
 //!
-//! The model file (TOML) names the implant (a parametric preset, or two STL files with their
-//! unit and the insert thickness), the pressure law and its parameters, optional ligaments and
-//! an optional starting pose; the scenario is a preset name or a scenario file
-//! (arthro-scenarios' `ScenarioSpec`). Both formats are documented with complete examples in
-//! `docs/simulate.md`. The output is written atomically; failed frames are written too, marked
+//! The model file is arthro-scenarios' `JointModelSpec` (TOML: the implant, a parametric preset
+//! or two STL files with their unit, layer thickness and placement; the pressure law and its
+//! parameters; optional ligaments and starting pose; `docs/joint-model.md`); the scenario is a
+//! preset name or a scenario file (arthro-scenarios' `ScenarioSpec`). Complete examples of both
+//! are in `docs/simulate.md`. The output is written atomically; failed frames are written too, marked
 //! in the `status` column, listed on stderr, and make the exit status non-zero.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use arthro_contact::nalgebra::Vector3;
-use arthro_contact::{ContactOptions, FreglyLaw, LinearLaw, LogLaw, PressureLaw};
+use arthro_contact::AnyLaw;
 use arthro_data::Trial;
-use arthro_geometry::{Implant, JointCoordinates, LengthUnit, Preset as ImplantPreset};
-use arthro_geometry::{StlOptions, read_stl};
+use arthro_geometry::JointCoordinates;
 use arthro_scenarios::driver::channels;
+use arthro_scenarios::model_spec::BuildFailure;
 use arthro_scenarios::{
-    BlankevoortLaw, DriverOptions, JointModel, Ligament, Preset, ScenarioBuilder, ScenarioSpec,
-    simulate_trial,
+    BuildOptions, DriverOptions, JointModel, JointModelSpec, ModelSpecError, ScenarioBuilder,
+    ScenarioPreset, ScenarioSpec, simulate_trial,
 };
-use serde::Deserialize;
 
 /// Arguments of `arthro simulate`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Joint model file (TOML: implant, pressure law, ligaments; see docs/simulate.md).
+    /// Joint model file (TOML: implant, pressure law, ligaments; the format is in
+    /// docs/joint-model.md, examples in docs/simulate.md).
     #[arg(long, value_name = "MODEL.toml")]
     model: PathBuf,
     /// Input trial (canonical CSV: time_s and the twelve canonical channels).
@@ -44,240 +43,32 @@ pub struct Args {
     allow_any_size: bool,
 }
 
-/// The model file.
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct ModelFile {
-    implant: ImplantSpec,
-    law: LawSpec,
-    #[serde(default)]
-    contact: ContactSpec,
-    #[serde(default, rename = "ligament")]
-    ligaments: Vec<LigamentSpec>,
-    start: Option<PoseSpec>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-enum ImplantSpec {
-    Preset {
-        preset: String,
-        element_size_mm: Option<f64>,
-    },
-    Stl {
-        femur: PathBuf,
-        insert: PathBuf,
-        unit: String,
-        insert_thickness_mm: f64,
-    },
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-enum LawSpec {
-    Linear {
-        #[serde(rename = "modulus_MPa")]
-        modulus_mpa: f64,
-        #[serde(default = "default_poisson")]
-        poisson: f64,
-    },
-    Log {
-        #[serde(rename = "modulus_MPa")]
-        modulus_mpa: f64,
-        #[serde(default = "default_poisson")]
-        poisson: f64,
-    },
-    Fregly {
-        eps0: Option<f64>,
-        #[serde(rename = "p0_MPa")]
-        p0_mpa: Option<f64>,
-        exponent: Option<f64>,
-        #[serde(default = "default_poisson")]
-        poisson: f64,
-    },
-}
-
-/// Fregly et al. 2008: nu = 0.46 for UHMWPE.
-fn default_poisson() -> f64 {
-    0.46
-}
-
-#[derive(Deserialize, Debug, Default)]
-#[serde(deny_unknown_fields)]
-struct ContactSpec {
-    window_mm: Option<f64>,
-}
-
-#[derive(Deserialize, Debug)]
-#[serde(deny_unknown_fields)]
-struct LigamentSpec {
-    name: String,
-    #[serde(rename = "stiffness_N")]
-    stiffness_n: f64,
-    transition_strain: f64,
-    femoral_point_mm: [f64; 3],
-    tibial_point_mm: [f64; 3],
-    slack_length_mm: Option<f64>,
-    reference_strain: Option<f64>,
-    reference_pose: Option<PoseSpec>,
-}
-
-/// A pose in degrees and millimetres; omitted fields are 0.
-#[derive(Deserialize, Debug, Default, Clone, Copy)]
-#[serde(deny_unknown_fields, default)]
-struct PoseSpec {
-    fe_deg: f64,
-    aa_deg: f64,
-    ie_deg: f64,
-    ml_mm: f64,
-    ap_mm: f64,
-    si_mm: f64,
-}
-
-impl PoseSpec {
-    fn coordinates(&self) -> JointCoordinates {
-        JointCoordinates::from_degrees_mm(
-            self.fe_deg,
-            self.aa_deg,
-            self.ie_deg,
-            self.ml_mm,
-            self.ap_mm,
-            self.si_mm,
-        )
-    }
-}
-
-type DynLaw = Box<dyn PressureLaw>;
-
-fn law(spec: &LawSpec) -> anyhow::Result<DynLaw> {
-    Ok(match *spec {
-        LawSpec::Linear {
-            modulus_mpa,
-            poisson,
-        } => Box::new(LinearLaw::new(modulus_mpa, poisson)?),
-        LawSpec::Log {
-            modulus_mpa,
-            poisson,
-        } => Box::new(LogLaw::new(modulus_mpa, poisson)?),
-        LawSpec::Fregly {
-            eps0,
-            p0_mpa,
-            exponent,
-            poisson,
-        } => {
-            let (e0, p0, n, _) = FreglyLaw::default().parameters();
-            Box::new(FreglyLaw::new(
-                eps0.unwrap_or(e0),
-                p0_mpa.unwrap_or(p0),
-                exponent.unwrap_or(n),
-                poisson,
-            )?)
-        }
-    })
-}
-
-/// Builds the joint model and the optional start of a model file; paths are relative to the
-/// file's folder.
+/// Builds the joint model and the optional start of a model file (arthro-scenarios'
+/// `JointModelSpec`; STL paths are relative to the file's folder).
 fn load_model(
     path: &Path,
     allow_any_size: bool,
-) -> anyhow::Result<(JointModel<DynLaw>, Option<JointCoordinates>)> {
-    let text = std::fs::read_to_string(path)
-        .with_context(|| format!("reading the model file {}", path.display()))?;
-    let file: ModelFile =
-        toml::from_str(&text).with_context(|| format!("model file {}", path.display()))?;
-    let law = law(&file.law).with_context(|| format!("{}: [law]", path.display()))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let mut model = match &file.implant {
-        ImplantSpec::Preset {
-            preset,
-            element_size_mm,
-        } => {
-            let p = ImplantPreset::ALL
-                .into_iter()
-                .find(|p| p.name() == preset)
-                .with_context(|| {
-                    format!(
-                        "{}: [implant] unknown preset {preset:?} (expected ultra-congruent or cruciate-retaining)",
-                        path.display()
-                    )
-                })?;
-            let mut params = p.params();
-            if let Some(size) = element_size_mm {
-                params = params.with_element_size(*size);
+) -> anyhow::Result<(JointModel<AnyLaw>, Option<JointCoordinates>)> {
+    let built = JointModelSpec::load(path, &BuildOptions { allow_any_size }).map_err(|e| {
+        let size = matches!(
+            &e,
+            ModelSpecError::Build {
+                source: BuildFailure::Mesh { .. },
+                ..
             }
-            let implant = Implant::build(params)
-                .with_context(|| format!("{}: [implant] {preset}", path.display()))?;
-            JointModel::from_implant(&implant, law)?
-        }
-        ImplantSpec::Stl {
-            femur,
-            insert,
-            unit,
-            insert_thickness_mm,
-        } => {
-            let unit: LengthUnit = unit
-                .parse()
-                .with_context(|| format!("{}: [implant] unit", path.display()))?;
-            let opts = StlOptions::new(unit);
-            let (femur_path, insert_path) = (base.join(femur), base.join(insert));
-            let (femur, _) = read_stl(&femur_path, &opts)
-                .with_context(|| format!("reading the femur {}", femur_path.display()))?;
-            let (insert, _) = read_stl(&insert_path, &opts)
-                .with_context(|| format!("reading the insert {}", insert_path.display()))?;
-            let size = |mesh, p: &Path| {
-                super::input::check_mesh_size(mesh, unit, p, allow_any_size).with_context(|| {
-                    format!("{}: [implant] unit = {:?}", path.display(), unit.symbol())
-                })
-            };
-            size(&femur, &femur_path)?;
-            size(&insert, &insert_path)?;
-            JointModel::from_meshes(&femur, &insert, *insert_thickness_mm, law)?
-        }
-    };
-    if let Some(window) = file.contact.window_mm {
-        model = model.with_contact_options(ContactOptions {
-            window,
-            ..ContactOptions::default()
-        })?;
-    }
-    for l in &file.ligaments {
-        let what = || format!("{}: ligament {}", path.display(), l.name);
-        let blankevoort =
-            BlankevoortLaw::new(l.stiffness_n, l.transition_strain).with_context(what)?;
-        let (f, t) = (
-            Vector3::from(l.femoral_point_mm),
-            Vector3::from(l.tibial_point_mm),
         );
-        let ligament = match (l.slack_length_mm, l.reference_strain) {
-            (Some(slack), None) => Ligament::with_slack_length(blankevoort, f, t, slack),
-            (None, Some(strain)) => {
-                let pose = l.reference_pose.unwrap_or_default().coordinates();
-                Ligament::with_reference_strain(blankevoort, f, t, strain, &pose)
-            }
-            _ => bail!(
-                "{}: give exactly one of slack_length_mm and reference_strain",
-                what()
-            ),
+        if size {
+            anyhow::anyhow!("{e} (pass --allow-any-size if the size is intended)")
+        } else {
+            anyhow::Error::new(e)
         }
-        .with_context(what)?;
-        model = model.with_ligament(l.name.clone(), ligament)?;
-    }
-    if let Some(s) = &file.start {
-        let values = [s.fe_deg, s.aa_deg, s.ie_deg, s.ml_mm, s.ap_mm, s.si_mm];
-        if let Some(v) = values.iter().find(|v| !v.is_finite()) {
-            bail!(
-                "{}: [start] holds the non-finite value {v}; every start value must be a finite number",
-                path.display()
-            );
-        }
-    }
-    Ok((model, file.start.map(|s| s.coordinates())))
+    })?;
+    Ok((built.model, built.start))
 }
 
 /// A preset name, or else a scenario file.
 fn load_scenario(arg: &str) -> anyhow::Result<Box<dyn ScenarioBuilder>> {
-    if let Ok(p) = arg.parse::<Preset>() {
+    if let Ok(p) = arg.parse::<ScenarioPreset>() {
         return Ok(Box::new(p));
     }
     let path = Path::new(arg);
@@ -361,8 +152,8 @@ mod fuzz {
     const SEED: &str = "[implant]\nkind = \"stl\"\nfemur = \"femur.stl\"\ninsert = \"insert.stl\"\nunit = \"mm\"\ninsert_thickness_mm = 6.0\n\n[law]\nkind = \"linear\"\nmodulus_MPa = 463.0\npoisson = 0.46\n\n[contact]\nwindow_mm = 3.0\n\n[start]\nsi_mm = 37.2\n\n[[ligament]]\nname = \"MCL\"\nstiffness_N = 2000.0\ntransition_strain = 0.06\nfemoral_point_mm = [-40.0, 0.0, 0.0]\ntibial_point_mm = [-38.0, -5.0, -30.0]\nreference_strain = 0.02\n";
 
     fn parse(text: &str) {
-        if let Ok(file) = toml::from_str::<super::ModelFile>(text) {
-            let _ = super::law(&file.law);
+        if let Ok(spec) = arthro_scenarios::JointModelSpec::from_toml_str(text) {
+            let _ = spec.law.build();
         }
     }
 
