@@ -8,7 +8,7 @@ use arthro_contact::{
     CompartmentResult, ContactError, ContactModel, ContactOptions, ContactResult, FemoralSurface,
     FreglyLaw, InsertLayer, LawPoint, LinearLaw, LogLaw, PressureLaw, Thickness,
 };
-use arthro_geometry::{Implant, JointCoordinates, LengthUnit, ImplantPreset, StlOptions, read_stl};
+use arthro_geometry::{Implant, ImplantPreset, JointCoordinates, LengthUnit, StlOptions, read_stl};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2};
 use pyo3::exceptions::PyUserWarning;

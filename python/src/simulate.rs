@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use arthro_data::{CanonicalChannel, Trial};
 use arthro_scenarios::driver::channels;
-use arthro_scenarios::{DriverOptions, JointModel, ScenarioPreset, ScenarioBuilder, ScenarioSpec};
+use arthro_scenarios::{DriverOptions, JointModel, ScenarioBuilder, ScenarioPreset, ScenarioSpec};
 use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike1};
 use pyo3::exceptions::PyRuntimeWarning;
 use pyo3::prelude::*;
