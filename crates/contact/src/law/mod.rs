@@ -78,6 +78,7 @@ pub enum AnyLaw {
 }
 
 impl PressureLaw for AnyLaw {
+    #[inline]
     fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError> {
         match self {
             AnyLaw::Linear(l) => l.evaluate(depth, thickness),
