@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use arthro_contact::nalgebra::{Point3, Vector3};
 use arthro_contact::{
     CompartmentResult, ContactError, ContactModel, ContactOptions, ContactResult, FemoralSurface,
-    FreglyLaw, InsertLayer, LawPoint, LinearLaw, LogLaw, PressureLaw, Thickness,
+    FreglyLaw, InsertLayer, LinearLaw, LogLaw, Thickness,
 };
 use arthro_geometry::{Implant, ImplantPreset, JointCoordinates, LengthUnit, StlOptions, read_stl};
 use numpy::ndarray::Array2;
@@ -25,26 +25,9 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     Ok(())
 }
 
-/// The pressure laws a Python model can use (one concrete type, so that models clone).
-#[derive(Debug, Clone, Copy)]
-pub enum Law {
-    /// `p = K d / h`.
-    Linear(LinearLaw),
-    /// Fregly et al. 2008 UHMWPE power law.
-    Fregly(FreglyLaw),
-    /// `p = -K ln(1 - d / h)`.
-    Log(LogLaw),
-}
-
-impl PressureLaw for Law {
-    fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError> {
-        match self {
-            Law::Linear(l) => l.evaluate(depth, thickness),
-            Law::Fregly(l) => l.evaluate(depth, thickness),
-            Law::Log(l) => l.evaluate(depth, thickness),
-        }
-    }
-}
+/// The pressure laws a Python model can use: arthro-contact's one run-time choice of law
+/// (one concrete type, so that models clone).
+pub use arthro_contact::AnyLaw as Law;
 
 /// The law called `name` with these parameters (MPa, dimensionless); Fregly's law takes only
 /// the Poisson ratio (its modulus is the UHMWPE power law of Fregly et al. 2008).

@@ -568,18 +568,18 @@ fn model_file_errors_name_the_file_and_the_key() {
     let d = dir.path();
     std::fs::write(d.join("trial.csv"), "time_s,fe_deg,aa_deg,ie_deg,ml_mm,ap_mm,si_mm,force_ml_N,force_ap_N,force_si_N,moment_fe_Nm,moment_aa_Nm,moment_ie_Nm\n0,0,0,0,0,0,37,0,0,-1000,0,0,0\n").unwrap();
     let head = "[implant]\nkind = \"preset\"\npreset = \"ultra-congruent\"\nelement_size_mm = 2.0\n\n[law]\nkind = \"fregly\"\n";
-    let ligament = |stiffness: &str| {
+    let ligament = |name: &str, stiffness: &str| {
         format!(
-            "\n[[ligament]]\nname = \"L{stiffness}\"\nstiffness_N = {stiffness}\ntransition_strain = 0.06\nfemoral_point_mm = [40.0, 0.0, 0.0]\ntibial_point_mm = [45.0, -5.0, -30.0]\nslack_length_mm = 45.0\n"
+            "\n[[ligament]]\nname = \"{name}\"\nstiffness_N = {stiffness}\ntransition_strain = 0.06\nfemoral_point_mm = [40.0, 0.0, 0.0]\ntibial_point_mm = [45.0, -5.0, -30.0]\nslack_length_mm = 45.0\n"
         )
     };
     let cases = [
         (
-            format!("{head}{}{}", ligament("2000"), ligament("\"stiff\"")),
-            "key `ligament[1].stiffness_N` (line 20, column 15)",
+            format!("{head}{}{}", ligament("a", "2000"), ligament("b", "\"stiff\"")),
+            "key `ligament[1].stiffness_N` (line 19, column 15)",
         ),
         (
-            format!("{head}{}{}", ligament("2000"), ligament("-1")),
+            format!("{head}{}{}", ligament("a", "2000"), ligament("b", "-1")),
             "key `ligament[1].stiffness_N`",
         ),
         (

@@ -210,3 +210,68 @@ fn a_left_knee_is_mirrored_in_and_out() {
     assert_eq!(l.metadata.side, Some(arthro_data::Side::Left));
     assert!(!l.metadata.mirrored_x);
 }
+
+#[test]
+fn the_earlier_implant_manifest_runs_as_the_same_model_in_the_current_format() {
+    // docs/joint-model.md: a manifest (top-level unit, [femur]/[insert] placements) is read
+    // as the STL implant with those placements and the Fregly law; written out in the current
+    // format it gives the same output bytes.
+    let dir = setup();
+    let d = dir.path();
+    std::fs::write(
+        d.join("implant.toml"),
+        "unit = \"mm\"\ninsert_thickness_mm = 6.0\n\n[insert]\nrotation_deg = [0.0, 0.0, 0.3]\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("current.toml"),
+        "[implant]\nkind = \"stl\"\nfemur = \"femur.stl\"\ninsert = \"insert.stl\"\nunit = \"mm\"\ninsert_thickness_mm = 6.0\n\n[implant.femur_placement]\n\n[implant.insert_placement]\nrotation_deg = [0.0, 0.0, 0.3]\n\n[law]\nkind = \"fregly\"\n",
+    )
+    .unwrap();
+    let mut outputs = Vec::new();
+    for model in ["implant.toml", "current.toml"] {
+        let out = arthro(
+            &[
+                "simulate",
+                "--model",
+                model,
+                "--trial",
+                "trial.csv",
+                "--scenario",
+                "ldcs",
+                "-o",
+                "out.csv",
+            ],
+            d,
+        );
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        outputs.push(std::fs::read(d.join("out.csv")).unwrap());
+    }
+    assert_eq!(outputs[0], outputs[1]);
+    // The placement matters: without it the insert is not turned and the output differs.
+    std::fs::write(
+        d.join("unturned.toml"),
+        "unit = \"mm\"\ninsert_thickness_mm = 6.0\n",
+    )
+    .unwrap();
+    let out = arthro(
+        &[
+            "simulate",
+            "--model",
+            "unturned.toml",
+            "--trial",
+            "trial.csv",
+            "--scenario",
+            "ldcs",
+            "-o",
+            "out.csv",
+        ],
+        d,
+    );
+    assert!(out.status.success());
+    assert_ne!(std::fs::read(d.join("out.csv")).unwrap(), outputs[0]);
+}
