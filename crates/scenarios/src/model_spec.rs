@@ -438,9 +438,9 @@ pub enum ModelSpecError {
         file: Option<PathBuf>,
         /// The key whose value failed: `implant.femur`, `ligament[0]`.
         key: String,
-        /// What failed.
+        /// What failed (boxed: it holds the geometry, contact or scenario error).
         #[source]
-        source: BuildFailure,
+        source: Box<BuildFailure>,
     },
 }
 
@@ -509,7 +509,7 @@ impl ModelSpecError {
         ModelSpecError::Build {
             file: None,
             key: key.into(),
-            source: source.into(),
+            source: Box::new(source.into()),
         }
     }
 }
@@ -565,7 +565,7 @@ impl JointModelSpec {
         let table: toml::Table = toml::from_str(text).map_err(|e| toml_error(text, e, ""))?;
         if !table.contains_key("implant") && table.contains_key("unit") {
             let manifest: RawManifest = deserialize(text)?;
-            let spec = manifest.into_spec()?;
+            let spec = manifest.to_spec()?;
             spec.validate().map_err(|e| match e {
                 ModelSpecError::Invalid { key, message, .. } => {
                     ModelSpecError::invalid(manifest_key(&key), message)
@@ -1281,7 +1281,7 @@ struct RawManifest {
 }
 
 impl RawManifest {
-    fn into_spec(&self) -> Result<JointModelSpec, ModelSpecError> {
+    fn to_spec(&self) -> Result<JointModelSpec, ModelSpecError> {
         // The manifest's placements always applied (an absent table is the identity), as the
         // reproductions did.
         Ok(JointModelSpec::new(ImplantSpec::Stl(StlImplant {

@@ -52,10 +52,7 @@ fn load_model(
     let built = JointModelSpec::load(path, &BuildOptions { allow_any_size }).map_err(|e| {
         let size = matches!(
             &e,
-            ModelSpecError::Build {
-                source: BuildFailure::Mesh { .. },
-                ..
-            }
+            ModelSpecError::Build { source, .. } if matches!(**source, BuildFailure::Mesh { .. })
         );
         if size {
             anyhow::anyhow!("{e} (pass --allow-any-size if the size is intended)")
