@@ -42,11 +42,11 @@ use arthro_contact::{
     ContactModel, ContactOptions, FemoralSurface, FreglyLaw, Friction, InsertLayer, Thickness,
 };
 use arthro_data::CanonicalChannel;
-use arthro_geometry::implant::{Implant, Preset};
+use arthro_geometry::implant::{Implant, ImplantPreset};
 use arthro_geometry::{Compartment, Dof, JointCoordinates, TriMesh};
 use arthro_scenarios::{
     ContactJointModel, Control, DriverOptions, FrameReport, FrameStatus, FrameTargets, JointModel,
-    Preset as ScenarioPreset, Scenario, Series, SolverOptions, Wrench, simulate_trial,
+    Scenario, ScenarioPreset, Series, SolverOptions, Wrench, simulate_trial,
     solve_frame_with_restarts, trial_from_targets,
 };
 use nalgebra::{Point3, Rotation3, Unit, Vector3};
@@ -79,7 +79,9 @@ pub fn foundation_at_load(
     compliance_mm_per_n: f64,
     load_n: f64,
 ) -> Result<(f64, f64), Error> {
-    let mut params = Preset::UltraCongruent.params().with_element_size(1.2);
+    let mut params = ImplantPreset::UltraCongruent
+        .params()
+        .with_element_size(1.2);
     params.femur.element_size_mm = 0.8;
     let implant = Implant::build(params).map_err(|e| Error::model("implant", &e))?;
     let contact = ContactModel::from_implant(&implant, scaled_fregly(pressure_scale)?)
@@ -269,7 +271,7 @@ impl TruthParams {
         lateral_depth_mm: f64,
         misregistration: Misregistration,
     ) -> Self {
-        let params = Preset::UltraCongruent.params();
+        let params = ImplantPreset::UltraCongruent.params();
         let patch = |compartment, depth_mm| WearPatch {
             compartment,
             depth_mm,
@@ -339,7 +341,7 @@ impl TruthModel {
     /// # Errors
     /// [`Error::Model`] if the implant cannot be meshed or the contact model built.
     pub fn new(params: TruthParams) -> Result<Self, Error> {
-        let implant_params = Preset::UltraCongruent
+        let implant_params = ImplantPreset::UltraCongruent
             .params()
             .with_element_size(params.insert_element_mm);
         let mut implant_params = implant_params;

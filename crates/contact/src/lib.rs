@@ -79,7 +79,8 @@ pub use evaluate::{
 };
 pub use friction::{DEFAULT_ELASTIC_SLIP_MM, Friction, MAX_FRICTION_COEFFICIENT};
 pub use law::{
-    FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw, foundation_modulus,
+    AnyLaw, FreglyLaw, LawPoint, LinearLaw, LogLaw, MAX_MODULUS_MPA, PressureLaw,
+    foundation_modulus,
 };
 pub use layer::{Compartment, InsertLayer, Orientation, Thickness};
 pub use surface::FemoralSurface;
