@@ -163,8 +163,7 @@ fn model_file(path: &Path) -> PathBuf {
 ///
 /// # Errors
 /// Reading the file or the STL files, a file with ligaments, a start pose or friction, or
-/// building the
-/// meshes and the contact model.
+/// building the meshes and the contact model.
 pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant, Error> {
     match source {
         ImplantSource::UltraCongruent => {
