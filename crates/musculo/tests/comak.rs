@@ -2,7 +2,8 @@
 //! `data/lenhart2015/walking_comak_settings.xml`): a few frames from the start of the window,
 //! each converged to the stated tolerances; the residual, the solver's secondary Jacobian and
 //! first-order optimality (KKT) re-checked against a residual assembled here from the crate's
-//! public pieces (not the solver's evaluation code) and its central differences.
+//! public pieces (not the solver's evaluation code) and its central differences; and the window
+//! through the swing frames 2.09-2.12 s, each converged.
 
 mod common;
 
@@ -331,4 +332,35 @@ fn kkt_check(check: &Check, f: &FrameSolution, x: &[f64], s_prev: &[f64]) {
         "t {}: independent KKT residual {worst}",
         f.time
     );
+}
+
+/// The window from its start through the swing frames 2.09-2.12 s, warm-started frame to frame
+/// as the command runs it: every frame converges and no quadratic subproblem stops at its
+/// iteration limit. Before the primal active-set method tested its multipliers right after a
+/// full, unblocked step, those four frames ended at the SQP iteration limit with KKT residuals
+/// of 3e-2 to 0.27, their subproblems unfinished.
+#[test]
+fn walking_swing_frames_converge() {
+    let Some(dir) = common::lenhart_dir() else {
+        return;
+    };
+    let mut settings = ComakSettings::read(dir.join("walking_comak_settings.xml")).unwrap();
+    settings.stop_time = 2.125;
+    let inputs = ComakInputs::read(&settings).unwrap();
+    let options = ComakOptions::from_settings(&settings);
+    let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
+    let (settle, sols) = problem.run(|_, _, _| {}).unwrap();
+    assert!(settle.is_some_and(|s| s.converged));
+    assert!(sols.last().is_some_and(|s| (s.time - 2.12).abs() < 1e-9));
+    for s in &sols {
+        assert!(
+            s.converged && s.kkt_residual <= 1e-3,
+            "t {}: converged {} it {} kkt {:.2e}",
+            s.time,
+            s.converged,
+            s.iterations,
+            s.kkt_residual
+        );
+        assert_eq!(s.unsettled_subproblems, 0, "t {}", s.time);
+    }
 }

@@ -116,12 +116,16 @@ pub(crate) fn solve_primal(
         .collect();
     let zeros = vec![0.0; n];
     let zb = vec![0.0; m];
+    // Whether `d` is the minimiser on the current working set (the last step was a full,
+    // unblocked one): the next step is zero in exact arithmetic, only rounding in practice.
+    let mut at_minimum = false;
     for _ in 0..max_iterations {
         let gd: Vec<f64> = (0..n).map(|i| h[i] * d[i] + g[i]).collect();
         let (p, lambda) = kkt_solve(h, &gd, jac, &zb, &zeros, &zeros, &work)?;
         let pmax = p.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         let dmax = d.iter().fold(1.0f64, |a, v| a.max(v.abs()));
-        if pmax <= 1e-13 * dmax {
+        if at_minimum || pmax <= 1e-13 * dmax {
+            at_minimum = false;
             // Multipliers of the working bounds.
             let mut worst = (0.0, None);
             for i in 0..n {
@@ -178,6 +182,8 @@ pub(crate) fn solve_primal(
         if let Some((i, b)) = block {
             d[i] = if b == Bound::Lower { lo[i] } else { hi[i] };
             work[i] = b;
+        } else {
+            at_minimum = true;
         }
     }
     let gd: Vec<f64> = (0..n).map(|i| h[i] * d[i] + g[i]).collect();
