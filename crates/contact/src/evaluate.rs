@@ -30,7 +30,7 @@ use rayon::prelude::*;
 
 use crate::ContactError;
 use crate::friction::Friction;
-use crate::law::{LawPoint, PressureLaw};
+use crate::law::{LawPoint, LawVisitor, PressureLaw};
 use crate::layer::InsertLayer;
 use crate::surface::{FemoralSurface, NO_TRIANGLE};
 
@@ -569,22 +569,13 @@ impl<L: PressureLaw> ContactModel<L> {
             hi: hi.coords,
             window: self.options.window,
         };
-        let mut states = Vec::with_capacity(n);
-        if self.options.parallel {
-            (0..n)
-                .into_par_iter()
-                .zip(cache.entries.par_iter_mut())
-                .map(|(i, hint)| self.element(i, &frame, hint))
-                .collect_into_vec(&mut states);
-        } else {
-            states.extend(
-                cache
-                    .entries
-                    .iter_mut()
-                    .enumerate()
-                    .map(|(i, hint)| self.element(i, &frame, hint)),
-            );
-        }
+        // One dispatch on the law per pass (for AnyLaw, a match on its variant), then the
+        // element loop compiled for the concrete law.
+        let states = self.law.visit_concrete(ElementLoop {
+            model: self,
+            frame: &frame,
+            entries: &mut cache.entries,
+        });
         let deep = states
             .iter()
             .enumerate()
@@ -607,9 +598,15 @@ impl<L: PressureLaw> ContactModel<L> {
         Ok(states)
     }
 
-    /// One element: cull, cast, law.
+    /// One element: cull, cast, law (`law` is the model's, or the concrete law it holds).
     #[inline]
-    fn element(&self, i: usize, f: &Frame, memory: &mut CacheEntry) -> ElementState {
+    fn element<M: PressureLaw>(
+        &self,
+        law: &M,
+        i: usize,
+        f: &Frame,
+        memory: &mut CacheEntry,
+    ) -> ElementState {
         let w = f.window;
         let c = f.rot_t * (self.layer.centroids[i] - f.origin);
         // The search segment stays within w of the centroid in every coordinate: an element
@@ -667,7 +664,7 @@ impl<L: PressureLaw> ContactModel<L> {
                 ..ElementState::NONE
             };
         }
-        match self.law.evaluate(depth, self.layer.thickness[i]) {
+        match law.evaluate(depth, self.layer.thickness[i]) {
             Ok(law) => ElementState {
                 depth,
                 law,
@@ -737,6 +734,41 @@ impl<L: PressureLaw> ContactModel<L> {
             friction_potential: 0.0,
             friction_dissipation: 0.0,
         }
+    }
+}
+
+/// The element loop of [`ContactModel::element_pass`], run on the concrete law.
+struct ElementLoop<'a, L> {
+    model: &'a ContactModel<L>,
+    frame: &'a Frame,
+    entries: &'a mut [CacheEntry],
+}
+
+impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
+    type Output = Vec<ElementState>;
+
+    fn visit<M: PressureLaw>(self, law: &M) -> Vec<ElementState> {
+        let Self {
+            model,
+            frame,
+            entries,
+        } = self;
+        let mut states = Vec::with_capacity(entries.len());
+        if model.options.parallel {
+            (0..entries.len())
+                .into_par_iter()
+                .zip(entries.par_iter_mut())
+                .map(|(i, hint)| model.element(law, i, frame, hint))
+                .collect_into_vec(&mut states);
+        } else {
+            states.extend(
+                entries
+                    .iter_mut()
+                    .enumerate()
+                    .map(|(i, hint)| model.element(law, i, frame, hint)),
+            );
+        }
+        states
     }
 }
 

@@ -45,6 +45,29 @@ pub trait PressureLaw: Send + Sync + std::fmt::Debug {
     /// # Errors
     /// [`ContactError::Overclosed`] when the law has no value at that depth.
     fn evaluate(&self, depth: f64, thickness: f64) -> Result<LawPoint, ContactError>;
+
+    /// Runs `visitor` on the concrete law behind `self`: `self` itself by default, the law it
+    /// holds for [`AnyLaw`]. A loop over many elements written as a [`LawVisitor`] is so
+    /// compiled for the concrete law and dispatches once, not once per element. The result is
+    /// the same either way (the held law evaluates exactly as the enum does).
+    #[doc(hidden)]
+    #[inline]
+    fn visit_concrete<V: LawVisitor>(&self, visitor: V) -> V::Output
+    where
+        Self: Sized,
+    {
+        visitor.visit(self)
+    }
+}
+
+/// A computation generic over the pressure law, run by [`PressureLaw::visit_concrete`] on the
+/// concrete law (an implementation detail of the contact pass).
+#[doc(hidden)]
+pub trait LawVisitor {
+    /// What the computation returns.
+    type Output;
+    /// Runs the computation with `law`.
+    fn visit<L: PressureLaw>(self, law: &L) -> Self::Output;
 }
 
 impl<L: PressureLaw + ?Sized> PressureLaw for &L {
@@ -84,6 +107,15 @@ impl PressureLaw for AnyLaw {
             AnyLaw::Linear(l) => l.evaluate(depth, thickness),
             AnyLaw::Log(l) => l.evaluate(depth, thickness),
             AnyLaw::Fregly(l) => l.evaluate(depth, thickness),
+        }
+    }
+
+    #[inline]
+    fn visit_concrete<V: LawVisitor>(&self, visitor: V) -> V::Output {
+        match self {
+            AnyLaw::Linear(l) => visitor.visit(l),
+            AnyLaw::Log(l) => visitor.visit(l),
+            AnyLaw::Fregly(l) => visitor.visit(l),
         }
     }
 }
