@@ -304,3 +304,141 @@ fn contact_poses_reports_bad_input() {
     );
     assert!(!out.status.success());
 }
+
+/// One piece of a `.vtp` file, parsed with an XML parser of its own (not arthro's writer).
+struct VtpPiece {
+    points: Vec<[f64; 3]>,
+    triangles: Vec<[usize; 3]>,
+    cells: std::collections::BTreeMap<String, Vec<f64>>,
+}
+
+fn numbers(node: roxmltree::Node) -> Vec<f64> {
+    node.text()
+        .unwrap_or("")
+        .split_whitespace()
+        .map(|t| t.parse().unwrap())
+        .collect()
+}
+
+fn read_vtp(path: &Path) -> VtpPiece {
+    let text = std::fs::read_to_string(path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let root = doc.root_element();
+    assert_eq!(root.attribute("type"), Some("PolyData"));
+    let piece = root
+        .descendants()
+        .find(|n| n.has_tag_name("Piece"))
+        .unwrap();
+    let n_points: usize = piece.attribute("NumberOfPoints").unwrap().parse().unwrap();
+    let n_polys: usize = piece.attribute("NumberOfPolys").unwrap().parse().unwrap();
+    let array = |parent: &str, name: Option<&str>| {
+        let p = piece.children().find(|n| n.has_tag_name(parent)).unwrap();
+        let a = p
+            .children()
+            .find(|n| {
+                n.has_tag_name("DataArray") && (name.is_none() || n.attribute("Name") == name)
+            })
+            .unwrap();
+        numbers(a)
+    };
+    let xyz = array("Points", None);
+    assert_eq!(xyz.len(), 3 * n_points);
+    let conn = array("Polys", Some("connectivity"));
+    let offsets = array("Polys", Some("offsets"));
+    assert_eq!(offsets.len(), n_polys);
+    for (t, o) in offsets.iter().enumerate() {
+        assert_eq!(*o as usize, 3 * (t + 1), "every polygon is a triangle");
+    }
+    let cells = piece
+        .children()
+        .find(|n| n.has_tag_name("CellData"))
+        .unwrap()
+        .children()
+        .filter(|n| n.has_tag_name("DataArray"))
+        .map(|a| {
+            let v = numbers(a);
+            assert_eq!(v.len(), n_polys);
+            (a.attribute("Name").unwrap().to_owned(), v)
+        })
+        .collect();
+    VtpPiece {
+        points: xyz.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
+        triangles: conn
+            .chunks(3)
+            .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
+            .collect(),
+        cells,
+    }
+}
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0] - b[0], a[1] - b[1], a[2] - b[2])
+}
+
+#[test]
+fn contact_vtp_map_agrees_with_the_json_output() {
+    let dir = tempfile::tempdir().unwrap();
+    write_meshes(dir.path(), LengthUnit::Millimetre);
+    let map = dir.path().join("map.vtp");
+    let pose = "fe=0,aa=0,ie=0,ml=1,ap=-0.5,si=-0.4";
+    let v = json(
+        dir.path(),
+        &[
+            "--units",
+            "mm",
+            "--pose",
+            pose,
+            "--thickness",
+            "8",
+            "--json",
+            "--vtp",
+            map.to_str().unwrap(),
+        ],
+    );
+    let insert = read_vtp(&map);
+    let p = &insert.cells["pressure_MPa"];
+    let depth = &insert.cells["depth_mm"];
+    // The JSON's totals from the map's cells: sum of p A n is the force on the insert, the cells
+    // with pressure are the active elements, their area the contact area, the largest the peak.
+    let mut force = Vector3::zeros();
+    let (mut area, mut active) = (0.0, 0);
+    for (t, tri) in insert.triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|i| insert.points[i]);
+        let n2 = sub(b, a).cross(&sub(c, a));
+        if p[t] > 0.0 {
+            // The insert's outward normal points to +z (toward the femur); the femur pushes down.
+            force -= p[t] * n2 / 2.0;
+            area += n2.norm() / 2.0;
+            active += 1;
+            assert!(depth[t] > 0.0, "pressure without depth at {t}");
+        }
+    }
+    let fz = v["force_N"][2].as_f64().unwrap();
+    assert!(
+        (force.z - fz).abs() < 1e-9 * fz.abs(),
+        "{} vs {fz}",
+        force.z
+    );
+    assert!((area - v["area_mm2"].as_f64().unwrap()).abs() < 1e-9 * area);
+    assert_eq!(active, v["active_elements"].as_u64().unwrap() as usize);
+    let peak = p.iter().cloned().fold(0.0, f64::max);
+    // The contact pass takes its peak in the compartment reduction, apart from the per-element
+    // vector: the two agree to rounding.
+    let peak_json = v["peak_pressure_MPa"].as_f64().unwrap();
+    assert!((peak - peak_json).abs() < 1e-12 * peak_json, "{peak} vs {peak_json}");
+    // The femur file is the sphere moved by the pose: its lowest point is the pole at
+    // (ml, ap, si) = (1, -0.5, -0.4) mm in the tibial frame (zero rotations).
+    let femur = read_vtp(&map.with_file_name("map_femur.vtp"));
+    assert!(femur.cells.is_empty());
+    let low = femur
+        .points
+        .iter()
+        .cloned()
+        .min_by(|a, b| a[2].total_cmp(&b[2]))
+        .unwrap();
+    assert!(
+        (low[0] - 1.0).abs() < 1e-9 && (low[1] + 0.5).abs() < 1e-9,
+        "{low:?}"
+    );
+    assert!((low[2] + 0.4).abs() < 1e-9, "{low:?}");
+}

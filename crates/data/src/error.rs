@@ -94,6 +94,15 @@ pub enum DataError {
         /// Whether NaN was allowed by the read options (then the cell was an infinity).
         nan_allowed: bool,
     },
+    /// Data that the output format cannot hold (a VTK file's triangle naming a missing point, a
+    /// non-finite value in an ASCII VTK array, ...): nothing was written.
+    #[error("{}: {message}", path.display())]
+    CannotWrite {
+        /// The file that was to be written.
+        path: PathBuf,
+        /// What is wrong with the data.
+        message: String,
+    },
     /// The file is not valid CSV (for example, invalid UTF-8 or an unterminated quote).
     #[error("{}:{line}: malformed csv: {message}", path.display())]
     Malformed {

@@ -14,6 +14,8 @@
 //!   [`csv_trial`]), OpenSim `.sto`/`.mot` ([`opensim`]), the CAMS-Knee processed CSV layout
 //!   ([`cams_knee`]), and the plain [`NumericTable`] underneath (strict CSV reading, atomic
 //!   writing that round-trips every value bit for bit).
+//! - Surfaces for ParaView ([`vtk`]): VTK XML PolyData (`.vtp`) with per-triangle values and
+//!   `.pvd` time series, as OpenSim-JAM writes its contact output.
 //! - Every reader's errors ([`DataError`]) name the file, the 1-based line and the column.
 //!
 //! ```
@@ -52,6 +54,7 @@ pub mod opensim;
 pub mod resample;
 pub mod table;
 pub mod trial;
+pub mod vtk;
 
 pub use atomic::{check_output_path, write_atomic, write_text_atomic};
 pub use cams_knee::{CamsKneeLayout, CamsKneeOptions, read_cams_knee};

@@ -43,6 +43,11 @@ pub struct Args {
         requires = "poses"
     )]
     output: Option<PathBuf>,
+    /// With one pose: also write the pressure map for ParaView: `MAP.vtp` (VTK XML PolyData of
+    /// the insert, tibial frame, mm, with the cell data `pressure_MPa`, `depth_mm` and
+    /// `in_window` per insert triangle) and `MAP_femur.vtp` (the femur placed at the pose).
+    #[arg(long, value_name = "MAP.vtp", conflicts_with = "poses")]
+    vtp: Option<PathBuf>,
     /// Pressure law: linear (K d / h), fregly (Fregly 2008 UHMWPE; ignores --modulus) or log
     /// (-K ln(1 - d / h)).
     #[arg(long, value_enum, default_value = "linear")]
@@ -130,7 +135,14 @@ pub fn run(args: Args) -> anyhow::Result<()> {
                 output: args.output.clone(),
             }
         }
-        None => Job::Pose(parse_pose(&args.pose)?),
+        None => {
+            if let Some(map) = &args.vtp {
+                let femur_map = super::pressure_map::femur_path(map);
+                super::input::check_output(map, &[&args.femur, &args.insert])?;
+                super::input::check_output(&femur_map, &[&args.femur, &args.insert, map])?;
+            }
+            Job::Pose(parse_pose(&args.pose)?)
+        }
     };
     let opts = StlOptions::new(unit);
     let (femur, _) = read_stl(&args.femur, &opts)
@@ -164,13 +176,22 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         window: args.window,
         ..ContactOptions::default()
     };
+    let out = Output {
+        json: args.json,
+        map: args.vtp.as_deref().map(|path| MapRequest {
+            path,
+            insert: &insert,
+            femur: &femur,
+            window: args.window,
+        }),
+    };
     match args.law {
         LawArg::Linear => {
             let law = LinearLaw::new(args.modulus, args.poisson)?;
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
                 &job,
-                args.json,
+                &out,
             )
         }
         LawArg::Log => {
@@ -178,7 +199,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
                 &job,
-                args.json,
+                &out,
             )
         }
         LawArg::Fregly => {
@@ -187,10 +208,24 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             report(
                 ContactModel::new(layer, surface, law).with_options(options)?,
                 &job,
-                args.json,
+                &out,
             )
         }
     }
+}
+
+/// How to report: JSON or a table, and the pressure map of one pose when asked.
+struct Output<'a> {
+    json: bool,
+    map: Option<MapRequest<'a>>,
+}
+
+/// `--vtp`: where to write, the meshes as read, and the search window (mm).
+struct MapRequest<'a> {
+    path: &'a Path,
+    insert: &'a arthro_geometry::TriMesh,
+    femur: &'a arthro_geometry::TriMesh,
+    window: f64,
 }
 
 /// What to evaluate: one pose (printed), or a trajectory (a CSV table).
@@ -252,12 +287,18 @@ fn read_poses(path: &Path) -> anyhow::Result<Poses> {
     })
 }
 
-fn report<L: PressureLaw>(model: ContactModel<L>, job: &Job, json: bool) -> anyhow::Result<()> {
+fn report<L: PressureLaw>(model: ContactModel<L>, job: &Job, out: &Output) -> anyhow::Result<()> {
     match job {
         Job::Pose(q) => {
-            let r = model.evaluate(&q.to_pose(), &mut model.new_cache())?;
+            let pose = q.to_pose();
+            let r = model.evaluate(&pose, &mut model.new_cache())?;
             check(&r)?;
-            if json {
+            if let Some(m) = &out.map {
+                super::pressure_map::write_pressure_map(
+                    m.path, m.insert, m.femur, &pose, &r, m.window,
+                )?;
+            }
+            if out.json {
                 println!("{}", serde_json::to_string_pretty(&to_json(&r))?);
             } else {
                 print_table(&r);
