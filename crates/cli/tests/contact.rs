@@ -8,6 +8,9 @@ use arthro_contact::nalgebra::{Point3, Vector3};
 use arthro_geometry::primitives::{plane_patch, sphere_cap};
 use arthro_geometry::{CapSize, Facing, LengthUnit, PlanePatch, SphereCap, write_stl_to};
 
+mod common;
+use common::vtp::{read_vtp, sub};
+
 /// Writes a flat insert (z = 0, 0.5 mm elements) and a 30 mm sphere resting on the femoral
 /// origin (0.25 mm elements) into `dir`, in `unit`.
 fn write_meshes(dir: &Path, unit: LengthUnit) {
@@ -305,76 +308,6 @@ fn contact_poses_reports_bad_input() {
     assert!(!out.status.success());
 }
 
-/// One piece of a `.vtp` file, parsed with an XML parser of its own (not arthro's writer).
-struct VtpPiece {
-    points: Vec<[f64; 3]>,
-    triangles: Vec<[usize; 3]>,
-    cells: std::collections::BTreeMap<String, Vec<f64>>,
-}
-
-fn numbers(node: roxmltree::Node) -> Vec<f64> {
-    node.text()
-        .unwrap_or("")
-        .split_whitespace()
-        .map(|t| t.parse().unwrap())
-        .collect()
-}
-
-fn read_vtp(path: &Path) -> VtpPiece {
-    let text = std::fs::read_to_string(path).unwrap();
-    let doc = roxmltree::Document::parse(&text).unwrap();
-    let root = doc.root_element();
-    assert_eq!(root.attribute("type"), Some("PolyData"));
-    let piece = root
-        .descendants()
-        .find(|n| n.has_tag_name("Piece"))
-        .unwrap();
-    let n_points: usize = piece.attribute("NumberOfPoints").unwrap().parse().unwrap();
-    let n_polys: usize = piece.attribute("NumberOfPolys").unwrap().parse().unwrap();
-    let array = |parent: &str, name: Option<&str>| {
-        let p = piece.children().find(|n| n.has_tag_name(parent)).unwrap();
-        let a = p
-            .children()
-            .find(|n| {
-                n.has_tag_name("DataArray") && (name.is_none() || n.attribute("Name") == name)
-            })
-            .unwrap();
-        numbers(a)
-    };
-    let xyz = array("Points", None);
-    assert_eq!(xyz.len(), 3 * n_points);
-    let conn = array("Polys", Some("connectivity"));
-    let offsets = array("Polys", Some("offsets"));
-    assert_eq!(offsets.len(), n_polys);
-    for (t, o) in offsets.iter().enumerate() {
-        assert_eq!(*o as usize, 3 * (t + 1), "every polygon is a triangle");
-    }
-    let cells = piece
-        .children()
-        .find(|n| n.has_tag_name("CellData"))
-        .unwrap()
-        .children()
-        .filter(|n| n.has_tag_name("DataArray"))
-        .map(|a| {
-            let v = numbers(a);
-            assert_eq!(v.len(), n_polys);
-            (a.attribute("Name").unwrap().to_owned(), v)
-        })
-        .collect();
-    VtpPiece {
-        points: xyz.chunks(3).map(|c| [c[0], c[1], c[2]]).collect(),
-        triangles: conn
-            .chunks(3)
-            .map(|c| [c[0] as usize, c[1] as usize, c[2] as usize])
-            .collect(),
-        cells,
-    }
-}
-
-fn sub(a: [f64; 3], b: [f64; 3]) -> Vector3<f64> {
-    Vector3::new(a[0] - b[0], a[1] - b[1], a[2] - b[2])
-}
-
 #[test]
 fn contact_vtp_map_agrees_with_the_json_output() {
     let dir = tempfile::tempdir().unwrap();
@@ -425,7 +358,10 @@ fn contact_vtp_map_agrees_with_the_json_output() {
     // The contact pass takes its peak in the compartment reduction, apart from the per-element
     // vector: the two agree to rounding.
     let peak_json = v["peak_pressure_MPa"].as_f64().unwrap();
-    assert!((peak - peak_json).abs() < 1e-12 * peak_json, "{peak} vs {peak_json}");
+    assert!(
+        (peak - peak_json).abs() < 1e-12 * peak_json,
+        "{peak} vs {peak_json}"
+    );
     // The femur file is the sphere moved by the pose: its lowest point is the pole at
     // (ml, ap, si) = (1, -0.5, -0.4) mm in the tibial frame (zero rotations).
     let femur = read_vtp(&map.with_file_name("map_femur.vtp"));

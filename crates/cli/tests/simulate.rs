@@ -6,6 +6,8 @@ use std::process::{Command, Output};
 
 use arthro_data::{ReadOptions, Trial};
 
+mod common;
+
 const DOC: &str = include_str!("../../../docs/simulate.md");
 
 /// Writes the documented example files into `dir`; returns their names.
@@ -334,4 +336,80 @@ fn the_earlier_implant_manifest_runs_as_the_same_model_in_the_current_format() {
     );
     assert!(out.status.success());
     assert_ne!(std::fs::read(d.join("out.csv")).unwrap(), outputs[0]);
+}
+
+#[test]
+fn pressure_maps_are_written_per_frame_with_their_time_series() {
+    let dir = setup();
+    let out = arthro(
+        &[
+            "simulate",
+            "--model",
+            "model.toml",
+            "--trial",
+            "trial.csv",
+            "--scenario",
+            "lc",
+            "-o",
+            "out.csv",
+            "--pressure-maps",
+            "maps",
+        ],
+        dir.path(),
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sim = read(&dir.path().join("out.csv"));
+    let times = sim.time_s();
+    let pvd = std::fs::read_to_string(dir.path().join("maps/pressure_maps.pvd")).unwrap();
+    let doc = roxmltree::Document::parse(&pvd).unwrap();
+    let sets: Vec<_> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("DataSet"))
+        .collect();
+    assert_eq!(
+        sets.len(),
+        2 * times.len(),
+        "an insert and a femur per frame"
+    );
+    let force_si = sim.values("force_si_N").unwrap();
+    for (k, pair) in sets.chunks(2).enumerate() {
+        for (part, node) in pair.iter().enumerate() {
+            let t: f64 = node.attribute("timestep").unwrap().parse().unwrap();
+            assert_eq!(t, times[k]);
+            assert_eq!(node.attribute("part"), Some(part.to_string().as_str()));
+        }
+        // Each frame's insert map carries the frame's contact force: the femur pushes on the
+        // insert with -sum p A n (outward normals, +z toward the femur), which is the output's
+        // force_si_N (contact only in this model, frictionless).
+        let map = common::vtp::read_vtp(
+            &dir.path()
+                .join("maps")
+                .join(pair[0].attribute("file").unwrap()),
+        );
+        let p = &map.cells["pressure_MPa"];
+        let fz: f64 = map
+            .triangles
+            .iter()
+            .enumerate()
+            .map(|(t, tri)| {
+                let [a, b, c] = tri.map(|i| map.points[i]);
+                -p[t] * common::vtp::sub(b, a).cross(&common::vtp::sub(c, a)).z / 2.0
+            })
+            .sum();
+        assert!(
+            (fz - force_si[k]).abs() < 1e-9 * force_si[k].abs(),
+            "frame {k}: {fz} vs {}",
+            force_si[k]
+        );
+        assert!(
+            dir.path()
+                .join("maps")
+                .join(pair[1].attribute("file").unwrap())
+                .is_file()
+        );
+    }
 }

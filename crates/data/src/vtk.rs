@@ -24,7 +24,8 @@
 //! write_vtp(&dir.path().join("frame_1.vtp"), &[piece])?;
 //! write_pvd(
 //!     &dir.path().join("series.pvd"),
-//!     &[PvdEntry { time: 0.0, file: "frame_0.vtp" }, PvdEntry { time: 0.01, file: "frame_1.vtp" }],
+//!     &[PvdEntry { time: 0.0, file: "frame_0.vtp", part: 0 },
+//!       PvdEntry { time: 0.01, file: "frame_1.vtp", part: 0 }],
 //! )?;
 //! let text = std::fs::read_to_string(dir.path().join("frame_0.vtp"))?;
 //! assert!(text.contains(r#"<DataArray type="Float64" Name="pressure_MPa" format="ascii">"#));
@@ -69,6 +70,9 @@ pub struct PvdEntry<'a> {
     pub time: f64,
     /// The step's file, relative to the collection file.
     pub file: &'a str,
+    /// The part the file is of (ParaView shows each part as one block: e.g. 0 the insert, 1
+    /// the femur); entries of one time share it.
+    pub part: u32,
 }
 
 fn invalid(path: &Path, message: String) -> DataError {
@@ -259,7 +263,8 @@ pub fn write_vtp(path: &Path, pieces: &[SurfacePiece]) -> Result<(), DataError> 
 /// ParaView plays, one `.vtp` per step.
 ///
 /// # Errors
-/// [`DataError::CannotWrite`] for no entries, a non-finite time, times that do not increase, or
+/// [`DataError::CannotWrite`] for no entries, a non-finite time, entries out of order (times
+/// increase; within one time, parts increase), or
 /// a file name with a character that XML would need escaped (`<`, `>`, `&`, `"`);
 /// [`DataError::Io`] when writing fails.
 pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), DataError> {
@@ -271,15 +276,17 @@ pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), DataError> {
     }
     for (i, e) in entries.iter().enumerate() {
         check_finite(path, "time of entry", i, e.time)?;
-        if i > 0 && e.time <= entries[i - 1].time {
-            return Err(invalid(
-                path,
-                format!(
-                    "entry {i}: time {} s does not follow {} s",
-                    e.time,
-                    entries[i - 1].time
-                ),
-            ));
+        if i > 0 {
+            let before = &entries[i - 1];
+            if e.time < before.time || (e.time == before.time && e.part <= before.part) {
+                return Err(invalid(
+                    path,
+                    format!(
+                        "entry {i}: time {} s, part {} does not follow time {} s, part {} (times increase; parts increase within a time)",
+                        e.time, e.part, before.time, before.part
+                    ),
+                ));
+            }
         }
         if e.file.is_empty() || e.file.contains(['<', '>', '&', '"']) {
             return Err(invalid(path, format!("entry {i}: file name {:?}", e.file)));
@@ -290,8 +297,8 @@ pub fn write_pvd(path: &Path, entries: &[PvdEntry]) -> Result<(), DataError> {
     );
     for e in entries {
         text.push_str(&format!(
-            "    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{}\"/>\n",
-            e.time, e.file
+            "    <DataSet timestep=\"{}\" group=\"\" part=\"{}\" file=\"{}\"/>\n",
+            e.time, e.part, e.file
         ));
     }
     text.push_str("  </Collection>\n</VTKFile>\n");
@@ -414,42 +421,30 @@ mod tests {
     fn a_collection_lists_its_steps_in_time_order() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("s.pvd");
+        let entry = |time, file, part| PvdEntry { time, file, part };
         write_pvd(
             &path,
             &[
-                PvdEntry {
-                    time: 0.0,
-                    file: "a.vtp",
-                },
-                PvdEntry {
-                    time: 0.5,
-                    file: "b.vtp",
-                },
+                entry(0.0, "a.vtp", 0),
+                entry(0.0, "a_femur.vtp", 1),
+                entry(0.5, "b.vtp", 0),
             ],
         )
         .unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
-        let a = text
-            .find(r#"timestep="0" group="" part="0" file="a.vtp""#)
-            .unwrap();
-        let b = text
-            .find(r#"timestep="0.5" group="" part="0" file="b.vtp""#)
-            .unwrap();
-        assert!(a < b);
-        let e = write_pvd(
-            &path,
-            &[
-                PvdEntry {
-                    time: 0.5,
-                    file: "a.vtp",
-                },
-                PvdEntry {
-                    time: 0.5,
-                    file: "b.vtp",
-                },
-            ],
-        )
-        .unwrap_err();
-        assert!(e.to_string().contains("does not follow"), "{e}");
+        let at = |s: &str| text.find(s).unwrap();
+        let a = at(r#"timestep="0" group="" part="0" file="a.vtp""#);
+        let f = at(r#"timestep="0" group="" part="1" file="a_femur.vtp""#);
+        let b = at(r#"timestep="0.5" group="" part="0" file="b.vtp""#);
+        assert!(a < f && f < b);
+        for bad in [
+            vec![entry(0.5, "a.vtp", 0), entry(0.5, "b.vtp", 0)],
+            vec![entry(0.5, "a.vtp", 0), entry(0.25, "b.vtp", 1)],
+        ] {
+            let e = write_pvd(&path, &bad).unwrap_err();
+            assert!(e.to_string().contains("does not follow"), "{e}");
+        }
+        let e = write_pvd(&path, &[entry(f64::NAN, "a.vtp", 0)]).unwrap_err();
+        assert!(e.to_string().contains("non-finite"), "{e}");
     }
 }

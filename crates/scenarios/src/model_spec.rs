@@ -65,7 +65,7 @@ use arthro_contact::{
 };
 use arthro_geometry::implant::MAX_ELEMENT_SIZE_MM;
 use arthro_geometry::{
-    GeometryError, Implant, ImplantPreset, JointCoordinates, LengthUnit, Pose, StlOptions,
+    GeometryError, Implant, ImplantPreset, JointCoordinates, LengthUnit, Pose, StlOptions, TriMesh,
     check_knee_size, read_stl,
 };
 use serde::{Deserialize, Serialize};
@@ -386,6 +386,12 @@ pub struct BuiltJointModel {
     pub start: Option<JointCoordinates>,
     /// The parametric implant the contact was built from (`None` for STL surfaces).
     pub implant: Option<Implant>,
+    /// The femoral surface the contact was built from, placed in the femoral frame (mm): what a
+    /// pressure map draws beside the insert.
+    pub femur_mesh: TriMesh,
+    /// The insert surface the contact was built from, placed in the tibial frame (mm), one
+    /// triangle per contact element in the same order.
+    pub insert_mesh: TriMesh,
 }
 
 /// What failed while building, with its own error type.
@@ -767,13 +773,14 @@ impl JointModelSpec {
             .law
             .build()
             .map_err(|e| ModelSpecError::build("law", e))?;
-        let (mut model, implant) = match &self.implant {
+        let (mut model, implant, femur_mesh, insert_mesh) = match &self.implant {
             ImplantSpec::Preset(p) => {
                 let implant =
                     Implant::build(p.params()).map_err(|e| ModelSpecError::build("implant", e))?;
                 let model = JointModel::from_implant(&implant, law)
                     .map_err(|e| ModelSpecError::build("implant", e))?;
-                (model, Some(implant))
+                let (femur, insert) = (implant.femur().clone(), implant.insert().clone());
+                (model, Some(implant), femur, insert)
             }
             ImplantSpec::Stl(s) => {
                 let opts = StlOptions::new(s.unit);
@@ -800,7 +807,7 @@ impl JointModelSpec {
                 let insert = read("implant.insert", &s.insert, s.insert_placement)?;
                 let model = JointModel::from_meshes(&femur, &insert, s.insert_thickness_mm, law)
                     .map_err(|e| ModelSpecError::build("implant", e))?;
-                (model, None)
+                (model, None, femur, insert)
             }
         };
         if let Some(window) = self.contact.window_mm {
@@ -840,6 +847,8 @@ impl JointModelSpec {
             model,
             start: self.start.map(|s| s.coordinates()),
             implant,
+            femur_mesh,
+            insert_mesh,
         })
     }
 

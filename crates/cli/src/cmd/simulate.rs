@@ -12,12 +12,13 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, bail};
 use arthro_contact::{AnyLaw, Friction};
 use arthro_data::Trial;
-use arthro_geometry::JointCoordinates;
+use arthro_data::vtk::{PvdEntry, write_pvd};
+use arthro_geometry::TriMesh;
 use arthro_scenarios::driver::channels;
 use arthro_scenarios::model_spec::BuildFailure;
 use arthro_scenarios::{
-    BuildOptions, DriverOptions, JointModel, JointModelSpec, ModelSpecError, ScenarioBuilder,
-    ScenarioPreset, ScenarioSpec, simulate_trial,
+    BuildOptions, BuiltJointModel, DriverOptions, JointModel, JointModelSpec, ModelSpecError,
+    ScenarioBuilder, ScenarioPreset, ScenarioSpec, SimulatedTrial, simulate_trial,
 };
 
 /// Arguments of `arthro simulate`.
@@ -45,14 +46,18 @@ pub struct Args {
     /// overrides the model file's `[contact] friction`. Frictionless by default.
     #[arg(long, value_name = "MU")]
     friction: Option<f64>,
+    /// Also write a pressure map of every converged frame into DIR (created if missing):
+    /// `frame_NNNNN.vtp` (the insert with `pressure_MPa`, `depth_mm`, `in_window` per triangle)
+    /// and `frame_NNNNN_femur.vtp` (the femur at the frame's pose), in the model's tibial frame
+    /// (mm; a left-knee trial's maps are of the mirrored, right-knee model), and
+    /// `pressure_maps.pvd`, the time series ParaView opens.
+    #[arg(long, value_name = "DIR")]
+    pressure_maps: Option<PathBuf>,
 }
 
 /// Builds the joint model and the optional start of a model file (arthro-scenarios'
 /// `JointModelSpec`; STL paths are relative to the file's folder).
-fn load_model(
-    path: &Path,
-    allow_any_size: bool,
-) -> anyhow::Result<(JointModel<AnyLaw>, Option<JointCoordinates>)> {
+fn load_model(path: &Path, allow_any_size: bool) -> anyhow::Result<BuiltJointModel> {
     let built = JointModelSpec::load(path, &BuildOptions { allow_any_size }).map_err(|e| {
         let size = matches!(
             &e,
@@ -64,7 +69,7 @@ fn load_model(
             anyhow::Error::new(e)
         }
     })?;
-    Ok((built.model, built.start))
+    Ok(built)
 }
 
 /// A preset name, or else a scenario file.
@@ -93,6 +98,65 @@ const ODD_OUTPUTS: [&str; 4] = [
     channels::SPRING_IE,
 ];
 
+/// The time series of `--pressure-maps`.
+const PVD_NAME: &str = "pressure_maps.pvd";
+
+/// Writes the pressure map of every converged frame of `sim` into `dir` and the `.pvd` series
+/// of them; returns how many frames were written.
+fn write_maps(
+    dir: &Path,
+    model: &JointModel<AnyLaw>,
+    femur: &TriMesh,
+    insert: &TriMesh,
+    sim: &SimulatedTrial,
+) -> anyhow::Result<usize> {
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("creating the pressure-map folder {}", dir.display()))?;
+    let contact = model.contact();
+    let window = contact.options().window;
+    let mut cache = contact.new_cache();
+    let mut names = Vec::new();
+    for (frame, q) in sim.frames.iter().zip(sim.coordinates()) {
+        if !frame.status.is_converged() {
+            continue;
+        }
+        let pose = q.to_pose();
+        let r = contact
+            .evaluate(&pose, &mut cache)
+            .with_context(|| format!("pressure map of frame {}", frame.frame))?;
+        let file = format!("frame_{:05}.vtp", frame.frame);
+        let map = dir.join(&file);
+        super::pressure_map::write_pressure_map(&map, insert, femur, &pose, &r, window)?;
+        let femur_file = super::pressure_map::femur_path(Path::new(&file));
+        names.push((frame.time_s, file, femur_file.display().to_string()));
+    }
+    if names.is_empty() {
+        bail!(
+            "no frame converged: no pressure map to write into {}",
+            dir.display()
+        );
+    }
+    let entries: Vec<PvdEntry> = names
+        .iter()
+        .flat_map(|(t, insert, femur)| {
+            [
+                PvdEntry {
+                    time: *t,
+                    file: insert,
+                    part: 0,
+                },
+                PvdEntry {
+                    time: *t,
+                    file: femur,
+                    part: 1,
+                },
+            ]
+        })
+        .collect();
+    write_pvd(&dir.join(PVD_NAME), &entries)?;
+    Ok(names.len())
+}
+
 /// Runs `arthro simulate`.
 pub fn run(args: Args) -> anyhow::Result<()> {
     // Check the output before the run, not after it.
@@ -100,7 +164,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         &args.output,
         &[&args.model, &args.trial, Path::new(&args.scenario)],
     )?;
-    let (mut model, start) = load_model(&args.model, args.allow_any_size)?;
+    let built = load_model(&args.model, args.allow_any_size)?;
+    let (mut model, start) = (built.model, built.start);
     if let Some(mu) = args.friction {
         let slip = model.contact().friction().elastic_slip_mm();
         model = model.with_friction(Friction::new(mu, slip).context("--friction")?);
@@ -126,6 +191,13 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     output
         .write_csv_atomic(&args.output)
         .with_context(|| format!("writing {}", args.output.display()))?;
+    if let Some(dir) = &args.pressure_maps {
+        let written = write_maps(dir, &model, &built.femur_mesh, &built.insert_mesh, &sim)?;
+        eprintln!(
+            "arthro: wrote {written} pressure maps and {}",
+            dir.join(PVD_NAME).display()
+        );
+    }
     let failures = sim.failures();
     let total = sim.frames.len();
     if failures.is_empty() {
