@@ -378,3 +378,40 @@ fn contact_vtp_map_agrees_with_the_json_output() {
     );
     assert!((low[2] + 0.4).abs() < 1e-9, "{low:?}");
 }
+
+#[test]
+fn contact_svg_colours_exactly_the_active_elements() {
+    let dir = tempfile::tempdir().unwrap();
+    write_meshes(dir.path(), LengthUnit::Millimetre);
+    let svg_path = dir.path().join("map.svg");
+    let v = json(
+        dir.path(),
+        &[
+            "--units",
+            "mm",
+            "--pose",
+            "si=-0.4",
+            "--thickness",
+            "8",
+            "--json",
+            "--svg",
+            svg_path.to_str().unwrap(),
+        ],
+    );
+    let text = std::fs::read_to_string(&svg_path).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let fills: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("polygon"))
+        .map(|n| n.attribute("fill").unwrap())
+        .collect();
+    // One polygon per insert triangle (the 14 x 14 mm patch at 0.5 mm: 28 x 28 x 2), grey
+    // (#E1E1E1, arthro-plot's NO_CONTACT) where the pressure is 0.
+    assert_eq!(fills.len(), 28 * 28 * 2);
+    let coloured = fills
+        .iter()
+        .filter(|f| !f.eq_ignore_ascii_case("#E1E1E1"))
+        .count();
+    assert_eq!(coloured, v["active_elements"].as_u64().unwrap() as usize);
+    assert!(text.contains("pressure (MPa)"));
+}

@@ -48,6 +48,11 @@ pub struct Args {
     /// `in_window` per insert triangle) and `MAP_femur.vtp` (the femur placed at the pose).
     #[arg(long, value_name = "MAP.vtp", conflicts_with = "poses")]
     vtp: Option<PathBuf>,
+    /// With one pose: also draw the pressure map as an SVG figure: the insert seen from above
+    /// (tibial x-y plane, mm), each triangle coloured by its pressure (viridis, grey out of
+    /// contact), the outline, the centre of pressure as a red cross, a colour bar in MPa.
+    #[arg(long, value_name = "MAP.svg", conflicts_with = "poses")]
+    svg: Option<PathBuf>,
     /// Pressure law: linear (K d / h), fregly (Fregly 2008 UHMWPE; ignores --modulus) or log
     /// (-K ln(1 - d / h)).
     #[arg(long, value_enum, default_value = "linear")]
@@ -136,6 +141,9 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             }
         }
         None => {
+            if let Some(svg) = &args.svg {
+                super::input::check_output(svg, &[&args.femur, &args.insert])?;
+            }
             if let Some(map) = &args.vtp {
                 let femur_map = super::pressure_map::femur_path(map);
                 super::input::check_output(map, &[&args.femur, &args.insert])?;
@@ -178,6 +186,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     };
     let out = Output {
         json: args.json,
+        svg: args.svg.as_deref().map(|path| (path, &insert)),
         map: args.vtp.as_deref().map(|path| MapRequest {
             path,
             insert: &insert,
@@ -217,6 +226,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
 /// How to report: JSON or a table, and the pressure map of one pose when asked.
 struct Output<'a> {
     json: bool,
+    /// `--svg`: where to draw, and the insert as read.
+    svg: Option<(&'a Path, &'a arthro_geometry::TriMesh)>,
     map: Option<MapRequest<'a>>,
 }
 
@@ -297,6 +308,9 @@ fn report<L: PressureLaw>(model: ContactModel<L>, job: &Job, out: &Output) -> an
                 super::pressure_map::write_pressure_map(
                     m.path, m.insert, m.femur, &pose, &r, m.window,
                 )?;
+            }
+            if let Some((path, insert)) = out.svg {
+                super::pressure_map::write_pressure_svg(path, insert, &r)?;
             }
             if out.json {
                 println!("{}", serde_json::to_string_pretty(&to_json(&r))?);

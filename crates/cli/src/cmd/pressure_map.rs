@@ -1,6 +1,7 @@
-//! Pressure maps for ParaView: the insert with its per-triangle pressure and depth, and the
+//! Pressure maps: for ParaView, the insert with its per-triangle pressure and depth and the
 //! femur placed at the pose, as two VTK XML PolyData files (`arthro-data`'s `vtk` writer),
-//! shared by `arthro contact --vtp` and `arthro simulate --pressure-maps`.
+//! shared by `arthro contact --vtp` and `arthro simulate --pressure-maps`; as a figure, an SVG
+//! drawn by `arthro-plot` (`arthro contact --svg`).
 
 use std::path::{Path, PathBuf};
 
@@ -82,4 +83,29 @@ pub fn write_pressure_map(
         }],
     )
     .with_context(|| format!("writing the placed femur {}", femur_map.display()))
+}
+
+/// Draws the insert's pressures of `result` as an SVG figure into `path` (written atomically).
+pub fn write_pressure_svg(
+    path: &Path,
+    insert: &TriMesh,
+    result: &ContactResult,
+) -> anyhow::Result<()> {
+    let points = points(insert);
+    let map = arthro_plot::PressureMap {
+        points: &points,
+        triangles: insert.triangles(),
+        pressure_mpa: &result.pressure,
+        cop_mm: result.total.cop.map(|c| [c.x, c.y]),
+        caption: None,
+    };
+    let title = format!(
+        "contact pressure: {:.0} N, peak {:.2} MPa, {:.0} mm2",
+        result.total.axial_force(),
+        result.total.peak_pressure,
+        result.total.area
+    );
+    let svg = arthro_plot::pressure_map_svg(&map, (640, 520), Some(&title))?;
+    arthro_data::write_text_atomic(path, &svg)
+        .with_context(|| format!("writing the pressure figure {}", path.display()))
 }
