@@ -47,6 +47,7 @@ use std::path::{Path, PathBuf};
 use std::str::FromStr;
 
 use arthro::contact::{AnyLaw, ContactModel, ContactOptions};
+use arthro::geometry::TriMesh;
 use arthro::geometry::implant::{Implant, ImplantPreset};
 use arthro::scenarios::{BuildOptions, ImplantSpec, JointModelSpec, LawSpec, PresetImplant};
 
@@ -109,6 +110,9 @@ pub struct LoadedImplant {
     pub model: ContactModel<AnyLaw>,
     /// One line saying what the implant is (for the report).
     pub description: String,
+    /// The insert surface of the contact (tibial frame, mm), one triangle per contact element:
+    /// what the pressure maps draw.
+    pub insert_mesh: TriMesh,
 }
 
 /// The joint-model specification of a parametric preset at `sizes` (Fregly et al. 2008 law).
@@ -176,7 +180,11 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
                 sizes.insert_mm,
                 implant.insert().len()
             );
-            Ok(LoadedImplant { model, description })
+            Ok(LoadedImplant {
+                model,
+                description,
+                insert_mesh: implant.insert().clone(),
+            })
         }
         ImplantSource::Dir(path) => {
             let file = model_file(path);
@@ -190,7 +198,8 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
             }
             if spec.contact.friction.is_some() || spec.contact.elastic_slip_mm.is_some() {
                 return Err(Error::Input(format!(
-                    "{}: a study's friction is its --friction flag, which the report names;                      remove [contact] friction and elastic_slip_mm from the file",
+                    "{}: a study's friction is its --friction flag, which the report names; \
+                     remove [contact] friction and elastic_slip_mm from the file",
                     file.display()
                 )));
             }
@@ -229,7 +238,11 @@ pub fn load(source: &ImplantSource, sizes: ElementSizes) -> Result<LoadedImplant
             if spec.law != LawSpec::default() {
                 description.push_str(&format!(", {} law {:?}", spec.law.kind(), spec.law));
             }
-            Ok(LoadedImplant { model, description })
+            Ok(LoadedImplant {
+                model,
+                description,
+                insert_mesh: built.insert_mesh,
+            })
         }
     }
 }

@@ -168,9 +168,35 @@ fn quick_run_writes_every_output_and_the_claims_hold_in_direction() {
         "figure2_max_error.svg",
         "figure3_cop.svg",
         "figure3_psd.svg",
+        "figure_pressure_maps.svg",
     ] {
         let text = std::fs::read_to_string(out.join(svg)).unwrap();
         assert!(text.starts_with("<svg") && text.contains("<text"), "{svg}");
+    }
+    // Three maps of the same insert: the polygons (one per insert triangle and map) come in
+    // three equal thirds, and each map has contact.
+    let maps = std::fs::read_to_string(out.join("figure_pressure_maps.svg")).unwrap();
+    let fills: Vec<&str> = maps
+        .split("<polygon")
+        .skip(1)
+        .map(|p| {
+            p.split("fill=\"")
+                .nth(1)
+                .unwrap()
+                .split('"')
+                .next()
+                .unwrap()
+        })
+        .collect();
+    assert!(!fills.is_empty() && fills.len() % 3 == 0, "{}", fills.len());
+    for third in fills.chunks(fills.len() / 3) {
+        assert!(
+            third.iter().any(|f| !f.eq_ignore_ascii_case("#E1E1E1")),
+            "a map without contact"
+        );
+    }
+    for scenario in ["LC: ", "DC: ", "LDCS: "] {
+        assert!(maps.contains(scenario), "{scenario}");
     }
     let report = std::fs::read_to_string(out.join("report.md")).unwrap();
     assert!(report.contains(

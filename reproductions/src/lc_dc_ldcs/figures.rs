@@ -7,10 +7,14 @@ use plotters::prelude::*;
 
 use super::tables::{BOUND_AP_MM, BOUND_IE_DEG, COMPONENTS, Computed, unit};
 use super::{SCENARIOS, label};
+use arthro::plot::{PressureMap, pressure_maps_svg};
+
 use crate::Error;
+use crate::implant::LoadedImplant;
 use crate::study::figure::{
     BLUE, GREEN, PanelLayout, RED, box_key, legend_box, line_key, panel, svg_figure,
 };
+use crate::study::write_file;
 
 const COLOURS: [RGBColor; 3] = [BLUE, RED, GREEN];
 const BAND: RGBColor = RGBColor(215, 215, 215);
@@ -42,13 +46,72 @@ fn measurement_error(unit: &str) -> Option<f64> {
     }
 }
 
-pub(crate) fn draw(c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
+pub(crate) fn draw(
+    c: &Computed,
+    implant: &LoadedImplant,
+    out: &Path,
+) -> Result<Vec<PathBuf>, Error> {
     Ok(vec![
         figure2(c, out)?,
         figure3_cop(c, out)?,
         figure3_psd(c, out)?,
+        pressure_maps(c, implant, out)?,
     ])
 }
+
+/// The insert's pressure at Figure 3's trial's peak measured axial load under LC, DC and LDCS,
+/// side by side on one colour scale (arthro-plot): where each control puts the contact. The
+/// pressures are the contact model's at each simulation's converged pose (normal pressure does
+/// not depend on the friction state).
+fn pressure_maps(c: &Computed, implant: &LoadedImplant, out: &Path) -> Result<PathBuf, Error> {
+    let f = &c.pressure_frame;
+    let points: Vec<[f64; 3]> = implant
+        .insert_mesh
+        .vertices()
+        .iter()
+        .map(|v| [v.x, v.y, v.z])
+        .collect();
+    let mut results = Vec::with_capacity(3);
+    for q in &f.poses {
+        let r = implant.model.evaluate(q, &mut implant.model.new_cache())?;
+        results.push(r);
+    }
+    let captions: Vec<String> = SCENARIOS
+        .iter()
+        .zip(&results)
+        .map(|(p, r)| {
+            format!(
+                "{}: {:.0} N, peak {:.1} MPa",
+                label(*p),
+                r.total.axial_force(),
+                r.total.peak_pressure
+            )
+        })
+        .collect();
+    let maps: Vec<PressureMap> = results
+        .iter()
+        .zip(&captions)
+        .map(|(r, caption)| PressureMap {
+            points: &points,
+            triangles: implant.insert_mesh.triangles(),
+            pressure_mpa: &r.pressure,
+            cop_mm: r.total.cop.map(|p| [p.x, p.y]),
+            caption: Some(caption),
+        })
+        .collect();
+    let title = format!(
+        "Insert pressure at the peak measured axial load ({:.0} N) of {}, t = {:.2} s (red cross: centre of pressure)",
+        f.axial_n, f.trial, f.time_s
+    );
+    let svg = pressure_maps_svg(&maps, (1500, 560), Some(&title)).map_err(|e| Error::Plot {
+        file: PRESSURE_MAPS.to_string(),
+        message: e.to_string(),
+    })?;
+    write_file(out, PRESSURE_MAPS, &svg)
+}
+
+/// The pressure-map figure's file name.
+pub(crate) const PRESSURE_MAPS: &str = "figure_pressure_maps.svg";
 
 fn figure2(c: &Computed, out: &Path) -> Result<PathBuf, Error> {
     let title =

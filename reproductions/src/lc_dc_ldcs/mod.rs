@@ -317,7 +317,7 @@ pub fn run_study(
     }
     let computed = tables::compute(&main, &extra, options)?;
     let mut files = tables::write(&computed, out)?;
-    files.extend(figures::draw(&computed, out)?);
+    files.extend(figures::draw(&computed, implant, out)?);
     files.push(crate::study::write_claims(
         out,
         &report::claims(&computed).0,

@@ -307,6 +307,7 @@ pub(crate) fn render(
         claims_section(c, options),
         rmse_tables(c),
         sensitivity(c),
+        pressure_maps(c),
         failed_simulations(failures),
         differences(options),
         timing(main),
@@ -462,6 +463,21 @@ fn sensitivity(c: &Computed) -> String {
         );
     }
     o
+}
+
+fn pressure_maps(c: &Computed) -> String {
+    let f = &c.pressure_frame;
+    format!(
+        "## Pressure maps\n\n`{}`: the insert's pressure under LC, DC and LDCS at the peak \
+         measured axial load of {} ({:.0} N at {:.2} s), on one colour scale, with each \
+         simulation's contact force, peak pressure and centre of pressure: where each control \
+         puts the contact at the same instant. The same maps of any pose open in ParaView from \
+         `arthro contact --vtp` and, per frame, `arthro simulate --pressure-maps`.\n\n",
+        super::figures::PRESSURE_MAPS,
+        f.trial,
+        f.axial_n,
+        f.time_s
+    )
 }
 
 fn failed_simulations(failures: &[SimulationFailure]) -> String {

@@ -4,6 +4,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use arthro::data::{CanonicalChannel, Trial};
+use arthro::geometry::JointCoordinates;
 use arthro::metrics::{max_abs_error, rmse};
 use arthro::signal::{WelchOptions, welch};
 
@@ -55,6 +56,47 @@ pub(crate) struct Psd {
     pub jitter_mm: f64,
 }
 
+/// One frame of one trial under the three scenarios, for the pressure-map figure.
+pub(crate) struct PressureFrame {
+    pub trial: String,
+    pub time_s: f64,
+    /// The measured (filtered) axial load at the frame, N (compressive positive).
+    pub axial_n: f64,
+    /// The simulated femoral pose per scenario ([`SCENARIOS`] order).
+    pub poses: [JointCoordinates; 3],
+}
+
+/// The frame of `trial`'s largest measured compressive axial load (the filtered `force_si_N`,
+/// negative in compression) and the three simulated poses there.
+fn pressure_frame(
+    name: &str,
+    measured: &Trial,
+    sims: [&Simulated; 3],
+) -> Result<PressureFrame, Error> {
+    let si = channel(measured, CanonicalChannel::ForceSi)?;
+    let frame = (0..si.len())
+        .min_by(|&a, &b| si[a].total_cmp(&si[b]))
+        .ok_or_else(|| Error::Input(format!("{name}: no frames")))?;
+    let at = |s: &Simulated, c: CanonicalChannel| s.channels[sim_index(c)][frame];
+    let poses = sims.map(|s| {
+        use CanonicalChannel as C;
+        JointCoordinates::from_degrees_mm(
+            at(s, C::Fe),
+            at(s, C::Aa),
+            at(s, C::Ie),
+            at(s, C::Ml),
+            at(s, C::Ap),
+            at(s, C::Si),
+        )
+    });
+    Ok(PressureFrame {
+        trial: name.to_string(),
+        time_s: measured.time_s()[frame],
+        axial_n: -si[frame],
+        poses,
+    })
+}
+
 /// Everything the files, figures and report are made of.
 pub(crate) struct Computed {
     /// Trials whose three simulations all succeeded (the tables use only these).
@@ -78,6 +120,8 @@ pub(crate) struct Computed {
     pub cop_range_walking: Option<[f64; 3]>,
     /// Figure 3: trial name, time (s) and AP CoP per scenario.
     pub figure3: (String, Vec<f64>, [Vec<f64>; 3]),
+    /// The pressure-map figure: Figure 3's trial at its peak measured axial load.
+    pub pressure_frame: PressureFrame,
     /// (error scale, rmse[component][scenario]) for 1 and every sensitivity scale.
     pub sensitivity: Vec<(f64, [[f64; 3]; 12])>,
 }
@@ -251,6 +295,7 @@ pub(crate) fn compute(
         .or_else(|| walking.first().copied())
         .unwrap_or(complete[0]);
     let f3_sims = ok_sims(main, f3).ok_or_else(|| Error::Input("lost a trial".into()))?;
+    let pressure_frame = pressure_frame(&main.trials[f3].name, &main.trials[f3].measured, f3_sims)?;
     let figure3 = (
         main.trials[f3].name.clone(),
         main.trials[f3].measured.time_s().to_vec(),
@@ -284,6 +329,7 @@ pub(crate) fn compute(
         within_ie: frac(in_ie),
         cop_range_walking,
         figure3,
+        pressure_frame,
         sensitivity,
     })
 }
