@@ -26,6 +26,24 @@ enum Study {
     FreglySensitivity(FreglyArgs),
     /// Guo et al. 2024: the posterior tibial slope sweep, joint-level.
     TibialSlope(TibialSlopeArgs),
+    /// Assemble a study run in shards (`--shard K/N`): its tables, figures and report from the
+    /// shards' folders, equal to the unsplit run's.
+    Merge(MergeArgs),
+}
+
+#[derive(Args, Debug, Clone)]
+struct MergeArgs {
+    /// The study the shards ran: lc-dc-ldcs.
+    study: String,
+    /// Output directory of the assembled study.
+    #[arg(long)]
+    out: PathBuf,
+    /// The shards' output folders (each with its shard.json), all N of them.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    no_progress: bool,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -62,6 +80,11 @@ struct LcDcLdcsArgs {
     /// FE model used 0.04). Default 0: frictionless.
     #[arg(long, default_value_t = 0.0, value_name = "MU")]
     friction: f64,
+    /// Run only slice K of N of the simulations (K/N, e.g. 3/8) and write their raw results to
+    /// OUT/shard.json; `reproductions merge lc-dc-ldcs --out DIR SHARD_DIR...` assembles the
+    /// study from all N (docs/cluster.md).
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    shard: Option<reproductions::study::shard::Shard>,
 }
 
 #[derive(Args, Debug, Clone)]
@@ -150,22 +173,105 @@ fn parse_filter(s: &str) -> Result<FilterReading, String> {
     s.parse().map_err(|e: reproductions::Error| e.to_string())
 }
 
-fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
-    let job = Job {
-        out: args.out,
-        implant: args.implant,
-        data: args.data,
+fn parse_shard(s: &str) -> Result<reproductions::study::shard::Shard, String> {
+    s.parse().map_err(|e: reproductions::Error| e.to_string())
+}
+
+fn lc_dc_ldcs_job(args: &LcDcLdcsArgs) -> Job {
+    Job {
+        out: args.out.clone(),
+        implant: args.implant.clone(),
+        data: args.data.clone(),
         error_scales: if args.no_sensitivity {
             Vec::new()
         } else {
-            args.error_scales
+            args.error_scales.clone()
         },
         quick: args.quick,
         filter: args.filter,
         progress: !args.no_progress,
         friction: args.friction,
+    }
+}
+
+/// The study's arguments on the command line (after `lc-dc-ldcs`), for a shard to record.
+fn study_arguments() -> Vec<String> {
+    let args: Vec<String> = std::env::args().collect();
+    let start = args
+        .iter()
+        .position(|a| a == "lc-dc-ldcs")
+        .map_or(args.len(), |i| i + 1);
+    reproductions::study::shard::recorded_arguments(&args[start..])
+}
+
+fn lc_dc_ldcs_shard(job: &Job, shard: reproductions::study::shard::Shard) -> ExitCode {
+    match job.run_shard(shard, study_arguments()) {
+        Ok(o) => {
+            println!(
+                "shard {}/{}: {} of {} simulations; wrote {}",
+                shard.index,
+                shard.count,
+                o.simulations,
+                o.total,
+                o.file.display()
+            );
+            exit_listing(&o.failures)
+        }
+        Err(e) => {
+            eprintln!("reproductions lc-dc-ldcs --shard: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn merge(args: MergeArgs) -> ExitCode {
+    if args.study != reproductions::lc_dc_ldcs::STUDY {
+        eprintln!(
+            "reproductions merge: study {:?}: only lc-dc-ldcs runs in shards",
+            args.study
+        );
+        return ExitCode::FAILURE;
+    }
+    let recorded = match reproductions::lc_dc_ldcs::read_merge(&args.shards) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("reproductions merge: {e}");
+            return ExitCode::FAILURE;
+        }
     };
-    let outcome = match job.run() {
+    let argv = ["reproductions", "lc-dc-ldcs"]
+        .into_iter()
+        .map(String::from)
+        .chain(recorded);
+    let study = match Cli::try_parse_from(argv) {
+        Ok(Cli {
+            study: Study::LcDcLdcs(a),
+        }) => a,
+        Ok(_) => unreachable!("the arguments were parsed as lc-dc-ldcs"),
+        Err(e) => {
+            eprintln!("reproductions merge: the shards' recorded arguments do not parse: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let mut job = lc_dc_ldcs_job(&study);
+    job.out = args.out;
+    job.progress = !args.no_progress;
+    report_lc_dc_ldcs(&job, job.merge(&args.shards))
+}
+
+fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
+    let job = lc_dc_ldcs_job(&args);
+    if let Some(shard) = args.shard {
+        return lc_dc_ldcs_shard(&job, shard);
+    }
+    report_lc_dc_ldcs(&job, job.run())
+}
+
+fn report_lc_dc_ldcs(
+    job: &Job,
+    outcome: Result<reproductions::lc_dc_ldcs::Outcome, reproductions::Error>,
+) -> ExitCode {
+    let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
             eprintln!("reproductions lc-dc-ldcs: {e}");
@@ -245,5 +351,6 @@ fn main() -> ExitCode {
         Study::LcDcLdcs(args) => lc_dc_ldcs(args),
         Study::FreglySensitivity(args) => fregly(args),
         Study::TibialSlope(args) => tibial_slope(args),
+        Study::Merge(args) => merge(args),
     }
 }

@@ -188,7 +188,7 @@ fn quick_run_writes_every_output_and_the_claims_hold_in_direction() {
                 .unwrap()
         })
         .collect();
-    assert!(!fills.is_empty() && fills.len() % 3 == 0, "{}", fills.len());
+    assert!(!fills.is_empty() && fills.len().is_multiple_of(3), "{}", fills.len());
     for third in fills.chunks(fills.len() / 3) {
         assert!(
             third.iter().any(|f| !f.eq_ignore_ascii_case("#E1E1E1")),
@@ -270,4 +270,98 @@ fn quick_run_with_friction_converges_and_says_which_mu_it_used() {
     let (_, rows) = read_csv(&out.join("table2_rmse.csv"));
     let r = rmse_row(&rows, "force_ap_N");
     assert!(r[0] < r[2] && r[2] < r[1], "{r:?}");
+}
+
+fn reproductions(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_reproductions"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+/// The report without its timing section (wall and CPU times differ between any two runs).
+fn without_timing(report: &str) -> &str {
+    report.split("## Timing").next().unwrap()
+}
+
+#[test]
+fn a_study_run_in_shards_and_merged_equals_the_unsplit_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    write_dataset(&data);
+    let d = data.to_str().unwrap();
+    let dir = |name: &str| tmp.path().join(name).to_str().unwrap().to_string();
+    let study = [
+        "lc-dc-ldcs",
+        "--quick",
+        "--no-progress",
+        "--friction",
+        "0.04",
+        "--data",
+        d,
+    ];
+    let ok = |out: std::process::Output| {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    ok(reproductions(
+        &[&study[..], &["--out", &dir("whole")]].concat(),
+    ));
+    for k in ["1/2", "2/2"] {
+        let name = format!("shard{}", &k[..1]);
+        let said = ok(reproductions(
+            &[&study[..], &["--shard", k, "--out", &dir(&name)]].concat(),
+        ));
+        assert!(said.contains(&format!("shard {k}:")), "{said}");
+    }
+    // The merge reads the study's arguments from the shards; their order does not matter.
+    ok(reproductions(&[
+        "merge",
+        "lc-dc-ldcs",
+        "--out",
+        &dir("merged"),
+        &dir("shard2"),
+        &dir("shard1"),
+    ]));
+    let whole = tmp.path().join("whole");
+    let mut names: Vec<_> = std::fs::read_dir(&whole)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert!(names.len() > 10, "{names:?}");
+    for name in &names {
+        let a = std::fs::read(whole.join(name)).unwrap();
+        let b = std::fs::read(tmp.path().join("merged").join(name)).unwrap();
+        if name == "report.md" {
+            let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+            assert_eq!(without_timing(&a), without_timing(&b));
+            assert!(
+                a.contains("mu = 0.04") || a.contains("0.04"),
+                "the friction was recorded"
+            );
+        } else {
+            assert!(
+                a == b,
+                "{name} differs between the unsplit and the merged run"
+            );
+        }
+    }
+    // An incomplete or doubled set of shards is refused, naming what is wrong.
+    let out = reproductions(&["merge", "lc-dc-ldcs", "--out", &dir("bad"), &dir("shard1")]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("shard 2/2 is missing"));
+    let out = reproductions(&[
+        "merge",
+        "lc-dc-ldcs",
+        "--out",
+        &dir("bad"),
+        &dir("shard1"),
+        &dir("shard1"),
+    ]);
+    assert!(String::from_utf8_lossy(&out.stderr).contains("is given twice"));
 }

@@ -3,9 +3,14 @@
 use std::path::{Path, PathBuf};
 
 use super::inputs::load_trial_dirs;
-use super::{FilterReading, Outcome, StudyOptions, TrialInput, load_trials, run_study};
+use super::run::Simulated;
+use super::{
+    FilterReading, Outcome, STUDY, ShardOutcome, StudyOptions, TrialInput, load_trials,
+    merge_study, run_shard, run_study,
+};
 use crate::Error;
-use crate::implant::{ElementSizes, ImplantSource, load};
+use crate::implant::{ElementSizes, ImplantSource, LoadedImplant, load};
+use crate::study::shard::{SHARD_FILE, Shard, read_shards};
 use datasets_synthetic as synth;
 use synth::generate::default_cache_dir;
 
@@ -90,12 +95,62 @@ fn require_dir(dir: &Path) -> Result<(), Error> {
     }
 }
 
+/// The study's inputs: the main trials, the sensitivity batches, the implant and the options.
+struct Inputs {
+    trials: Vec<TrialInput>,
+    sensitivity: Vec<(f64, Vec<TrialInput>)>,
+    implant: LoadedImplant,
+    options: StudyOptions,
+}
+
 impl Job {
     /// Runs the job: loads the implant and the trials, runs the study, writes the outputs.
     ///
     /// # Errors
     /// As [`run_study`], and loading the implant or the trials.
     pub fn run(&self) -> Result<Outcome, Error> {
+        let i = self.inputs()?;
+        run_study(i.trials, i.sensitivity, &i.implant, &i.options, &self.out)
+    }
+
+    /// Runs slice `shard` of the study and writes its results to `out/shard.json`
+    /// ([`crate::study::shard`]), recording `arguments` (the study's command-line arguments:
+    /// `reproductions merge` runs the study's assembly with them).
+    ///
+    /// # Errors
+    /// As [`Job::run`].
+    pub fn run_shard(&self, shard: Shard, arguments: Vec<String>) -> Result<ShardOutcome, Error> {
+        let i = self.inputs()?;
+        run_shard(
+            i.trials,
+            i.sensitivity,
+            &i.implant,
+            &i.options,
+            shard,
+            arguments,
+            &self.out,
+        )
+    }
+
+    /// Assembles the study from the shards in `dirs` (this job built from the arguments they
+    /// recorded: [`read_merge`]) into `out`.
+    ///
+    /// # Errors
+    /// As [`Job::run`]; shards that are not one complete split of this study.
+    pub fn merge(&self, dirs: &[PathBuf]) -> Result<Outcome, Error> {
+        let merged = read_shards::<Simulated>(STUDY, dirs)?;
+        let i = self.inputs()?;
+        merge_study(
+            i.trials,
+            i.sensitivity,
+            &i.implant,
+            &i.options,
+            merged,
+            &self.out,
+        )
+    }
+
+    fn inputs(&self) -> Result<Inputs, Error> {
         let sizes = if self.quick {
             ElementSizes::COARSE
         } else {
@@ -157,6 +212,35 @@ impl Job {
             provenance,
             friction: self.friction,
         };
-        run_study(trials, sensitivity, &implant, &options, &self.out)
+        Ok(Inputs {
+            trials,
+            sensitivity,
+            implant,
+            options,
+        })
     }
+}
+
+/// The study arguments recorded in the shard files of `dirs` (the first one's: [`Job::merge`]
+/// checks that all agree), for the command line to rebuild the [`Job`] from.
+///
+/// # Errors
+/// A missing or unreadable shard file.
+pub fn read_merge(dirs: &[PathBuf]) -> Result<Vec<String>, Error> {
+    let first = dirs
+        .first()
+        .ok_or_else(|| Error::Input("merge: give the shards' folders".into()))?;
+    recorded_arguments_of(first)
+}
+
+/// The `arguments` field of `dir/shard.json`.
+fn recorded_arguments_of(dir: &Path) -> Result<Vec<String>, Error> {
+    let path = dir.join(SHARD_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::Input(format!("{}: not a shard file: {e}", path.display())))?;
+    v["arguments"]
+        .as_array()
+        .and_then(|a| a.iter().map(|x| x.as_str().map(String::from)).collect())
+        .ok_or_else(|| Error::Input(format!("{}: no arguments recorded", path.display())))
 }

@@ -25,10 +25,11 @@ use arthro::scenarios::{Progress, ScenarioPreset, TrialJob, simulate_batch};
 
 use crate::Error;
 use crate::implant::LoadedImplant;
+use crate::study::shard::{Merged, Record, Shard, ShardFile};
 
 pub use crate::study::SimulationFailure;
 pub use inputs::{TrialInput, load_trials};
-pub use job::{Job, QUICK_TRIALS};
+pub use job::{Job, QUICK_TRIALS, read_merge};
 
 /// The three scenarios of the paper's Table 1, in report order.
 pub const SCENARIOS: [ScenarioPreset; 3] =
@@ -145,48 +146,72 @@ pub(crate) struct Batch {
     pub wall_seconds: f64,
 }
 
-/// Filters `trials` and runs the three scenarios on each, in parallel over (trial, scenario).
-/// The results do not depend on the thread count (each simulation is serial and independent).
-pub(crate) fn simulate_all(
+/// A data set ready to simulate: the filtered trials and the study's (trial, scenario) jobs,
+/// trial by trial and in [`SCENARIOS`] order within a trial.
+pub(crate) struct Planned {
     trials: Vec<TrialInput>,
-    implant: &LoadedImplant,
-    options: &StudyOptions,
-    what: &str,
-) -> Result<Batch, Error> {
-    let filtered: Vec<TrialInput> = trials
+    jobs: Vec<(usize, usize)>,
+}
+
+/// Filters `trials` and lists their jobs.
+pub(crate) fn plan(trials: Vec<TrialInput>, options: &StudyOptions) -> Result<Planned, Error> {
+    let trials: Vec<TrialInput> = trials
         .into_iter()
         .map(|t| t.filtered(options.filter))
         .collect::<Result<_, _>>()?;
+    let jobs = (0..trials.len())
+        .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
+        .collect();
+    Ok(Planned { trials, jobs })
+}
+
+/// One simulation's result and the CPU seconds it took.
+type JobResult = (Result<run::Simulated, SimulationFailure>, f64);
+
+/// Runs the jobs of `planned` that `selected` picks (by their index in the plan), in parallel;
+/// returns their results in plan order (`None` for the others) and the wall time, s. The
+/// results do not depend on the thread count (each simulation is serial and independent).
+fn simulate_jobs(
+    planned: &Planned,
+    implant: &LoadedImplant,
+    options: &StudyOptions,
+    what: &str,
+    selected: impl Fn(usize) -> bool,
+) -> Result<(Vec<Option<JobResult>>, f64), Error> {
     // One joint model for the batch: the driver gives each simulation its own contact cache.
     let friction = arthro::contact::Friction::coulomb(options.friction)
         .map_err(|e| Error::Input(format!("--friction: {e}")))?;
     let model = arthro::scenarios::JointModel::new(implant.model.clone()).with_friction(friction);
-    let jobs: Vec<(usize, usize)> = (0..filtered.len())
-        .flat_map(|t| (0..SCENARIOS.len()).map(move |s| (t, s)))
-        .collect();
-    let batch: Vec<TrialJob<'_, AnyLaw>> = jobs
+    let chosen: Vec<usize> = (0..planned.jobs.len()).filter(|&j| selected(j)).collect();
+    let batch: Vec<TrialJob<'_, AnyLaw>> = chosen
         .iter()
-        .map(|&(t, s)| TrialJob {
-            name: trial_name(&filtered[t].measured),
-            model: &model,
-            trial: &filtered[t].measured,
-            scenario: &SCENARIOS[s],
+        .map(|&j| {
+            let (t, s) = planned.jobs[j];
+            TrialJob {
+                name: trial_name(&planned.trials[t].measured),
+                model: &model,
+                trial: &planned.trials[t].measured,
+                scenario: &SCENARIOS[s],
+            }
         })
         .collect();
-    let clock = JobClock::new(jobs.len(), what, options.progress);
+    let clock = JobClock::new(chosen.len(), what, options.progress);
     let start = Instant::now();
     let outputs = simulate_batch(&batch, &run::driver_options(), &clock);
     clock.bar.finish_and_clear();
-    let done: Vec<(Result<run::Simulated, SimulationFailure>, f64)> = outputs
-        .into_iter()
-        .zip(clock.seconds())
-        .zip(&jobs)
-        .map(|((r, secs), &(t, s))| {
-            let name = format!("{} {}", filtered[t].name, label(SCENARIOS[s]));
-            (run::reduce(name, filtered[t].measured.len(), r), secs)
-        })
-        .collect();
     let wall_seconds = start.elapsed().as_secs_f64();
+    let mut results: Vec<Option<JobResult>> = (0..planned.jobs.len()).map(|_| None).collect();
+    for ((r, secs), &j) in outputs.into_iter().zip(clock.seconds()).zip(&chosen) {
+        let (t, s) = planned.jobs[j];
+        let trial = &planned.trials[t];
+        let name = format!("{} {}", trial.name, label(SCENARIOS[s]));
+        results[j] = Some((run::reduce(name, trial.measured.len(), r), secs));
+    }
+    Ok((results, wall_seconds))
+}
+
+/// The batch of `planned` from every job's result (plan order).
+fn assemble(planned: Planned, done: Vec<JobResult>, wall_seconds: f64) -> Batch {
     let mut timing: Vec<ScenarioTiming> = SCENARIOS
         .iter()
         .map(|p| ScenarioTiming {
@@ -196,8 +221,8 @@ pub(crate) fn simulate_all(
             cpu_seconds: 0.0,
         })
         .collect();
-    let mut results: Vec<Vec<_>> = (0..filtered.len()).map(|_| Vec::new()).collect();
-    for (&(t, s), (r, secs)) in jobs.iter().zip(done) {
+    let mut results: Vec<Vec<_>> = (0..planned.trials.len()).map(|_| Vec::new()).collect();
+    for (&(t, s), (r, secs)) in planned.jobs.iter().zip(done) {
         timing[s].cpu_seconds += secs;
         if let Ok(sim) = &r {
             timing[s].frames += sim.frames;
@@ -205,12 +230,25 @@ pub(crate) fn simulate_all(
         }
         results[t].push(r);
     }
-    Ok(Batch {
-        trials: filtered,
+    Batch {
+        trials: planned.trials,
         results,
         timing,
         wall_seconds,
-    })
+    }
+}
+
+/// Filters `trials` and runs the three scenarios on each, in parallel over (trial, scenario).
+pub(crate) fn simulate_all(
+    trials: Vec<TrialInput>,
+    implant: &LoadedImplant,
+    options: &StudyOptions,
+    what: &str,
+) -> Result<Batch, Error> {
+    let planned = plan(trials, options)?;
+    let (results, wall) = simulate_jobs(&planned, implant, options, what, |_| true)?;
+    let done = results.into_iter().flatten().collect();
+    Ok(assemble(planned, done, wall))
 }
 
 /// The batch's progress bar and the time each simulation took (seconds from its start to its
@@ -272,8 +310,8 @@ pub(crate) fn failures(batch: &Batch) -> Vec<SimulationFailure> {
 }
 
 /// Runs the study on `trials` (the main data set) and, for each `(scale, trials)` of
-/// `sensitivity`, on the same trials at that kinematic error scale; writes every output of
-/// issue 9 into `out`.
+/// `sensitivity`, on the same trials at that kinematic error scale; writes the tables, figures,
+/// `claims.csv` and the report into `out`.
 ///
 /// # Errors
 /// Unusable inputs (missing channels, uneven sampling, no trials), or writing the outputs.
@@ -290,17 +328,154 @@ pub fn run_study(
     }
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let main = simulate_all(trials, implant, options, "lc/dc/ldcs")?;
-    let mut all_failures = failures(&main);
-    let mut simulations = main.trials.len() * SCENARIOS.len();
     let mut extra = Vec::new();
     for (scale, trials) in sensitivity {
         let batch = simulate_all(trials, implant, options, &format!("error x{scale}"))?;
+        extra.push((scale, batch));
+    }
+    finish(main, extra, implant, options, out)
+}
+
+/// The study's batches in simulation-number order: the main data set, then each sensitivity
+/// scale, each planned ([`plan`]).
+fn plan_all(
+    trials: Vec<TrialInput>,
+    sensitivity: Vec<(f64, Vec<TrialInput>)>,
+    options: &StudyOptions,
+) -> Result<Vec<(Option<f64>, Planned)>, Error> {
+    if trials.is_empty() {
+        return Err(Error::Input("no trials to simulate".into()));
+    }
+    let mut plans = vec![(None, plan(trials, options)?)];
+    for (scale, t) in sensitivity {
+        plans.push((Some(scale), plan(t, options)?));
+    }
+    Ok(plans)
+}
+
+/// What a shard did: the simulations it ran, the failed ones, the shard file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShardOutcome {
+    /// Simulations this shard ran.
+    pub simulations: usize,
+    /// Simulations of the whole study.
+    pub total: usize,
+    /// The failed ones among them.
+    pub failures: Vec<SimulationFailure>,
+    /// The shard file written.
+    pub file: PathBuf,
+}
+
+/// Runs slice `shard` of the study's simulations (numbered as [`crate::study::shard`] says)
+/// and writes their results to `out/shard.json`, with `arguments` (the study's arguments,
+/// recorded for `merge`).
+///
+/// # Errors
+/// As [`run_study`].
+pub fn run_shard(
+    trials: Vec<TrialInput>,
+    sensitivity: Vec<(f64, Vec<TrialInput>)>,
+    implant: &LoadedImplant,
+    options: &StudyOptions,
+    shard: Shard,
+    arguments: Vec<String>,
+    out: &Path,
+) -> Result<ShardOutcome, Error> {
+    let plans = plan_all(trials, sensitivity, options)?;
+    let total: usize = plans.iter().map(|(_, p)| p.jobs.len()).sum();
+    let (mut offset, mut records, mut walls, mut failures) =
+        (0, Vec::new(), Vec::new(), Vec::new());
+    for (scale, planned) in &plans {
+        let what = match scale {
+            None => format!("lc/dc/ldcs shard {}/{}", shard.index, shard.count),
+            Some(s) => format!("error x{s} shard {}/{}", shard.index, shard.count),
+        };
+        let (results, wall) =
+            simulate_jobs(planned, implant, options, &what, |j| shard.owns(offset + j))?;
+        walls.push(wall);
+        for (j, r) in results.into_iter().enumerate() {
+            if let Some((result, secs)) = r {
+                if let Err(f) = &result {
+                    let mut f = f.clone();
+                    if let Some(s) = scale {
+                        f.simulation = format!("{} (error x{s})", f.simulation);
+                    }
+                    failures.push(f);
+                }
+                records.push(Record::new(offset + j, secs, result));
+            }
+        }
+        offset += planned.jobs.len();
+    }
+    let simulations = records.len();
+    let file = ShardFile::new(STUDY, arguments, shard, total, walls, records).write(out)?;
+    Ok(ShardOutcome {
+        simulations,
+        total,
+        failures,
+        file,
+    })
+}
+
+/// Assembles the study from its shards' results (`merged`, whose arguments gave `trials`,
+/// `sensitivity` and `options`) and writes what [`run_study`] writes into `out`; the report's
+/// wall time is the longest shard's.
+///
+/// # Errors
+/// As [`run_study`]; a merged set whose simulations do not match the plan.
+pub(crate) fn merge_study(
+    trials: Vec<TrialInput>,
+    sensitivity: Vec<(f64, Vec<TrialInput>)>,
+    implant: &LoadedImplant,
+    options: &StudyOptions,
+    merged: Merged<run::Simulated>,
+    out: &Path,
+) -> Result<Outcome, Error> {
+    let plans = plan_all(trials, sensitivity, options)?;
+    let total: usize = plans.iter().map(|(_, p)| p.jobs.len()).sum();
+    if merged.results.len() != total {
+        return Err(Error::Input(format!(
+            "the shards hold {} simulations, the study with their arguments has {total}",
+            merged.results.len()
+        )));
+    }
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let mut results = merged.results.into_iter();
+    let mut batches = Vec::new();
+    for (k, (scale, planned)) in plans.into_iter().enumerate() {
+        let done: Vec<JobResult> = results.by_ref().take(planned.jobs.len()).collect();
+        let wall = merged.wall_seconds.get(k).copied().unwrap_or(0.0);
+        batches.push((scale, assemble(planned, done, wall)));
+    }
+    let mut batches = batches.into_iter();
+    let Some((_, main)) = batches.next() else {
+        return Err(Error::Input("no trials to simulate".into()));
+    };
+    let extra = batches
+        .map(|(scale, b)| (scale.unwrap_or(1.0), b))
+        .collect();
+    finish(main, extra, implant, options, out)
+}
+
+/// The study's subcommand, as shard files name it.
+pub const STUDY: &str = "lc-dc-ldcs";
+
+/// Tables, figures, claims and report of the simulated batches.
+fn finish(
+    main: Batch,
+    extra: Vec<(f64, Batch)>,
+    implant: &LoadedImplant,
+    options: &StudyOptions,
+    out: &Path,
+) -> Result<Outcome, Error> {
+    let mut all_failures = failures(&main);
+    let mut simulations = main.trials.len() * SCENARIOS.len();
+    for (scale, batch) in &extra {
         simulations += batch.trials.len() * SCENARIOS.len();
-        all_failures.extend(failures(&batch).into_iter().map(|mut f| {
+        all_failures.extend(failures(batch).into_iter().map(|mut f| {
             f.simulation = format!("{} (error x{scale})", f.simulation);
             f
         }));
-        extra.push((scale, batch));
     }
     // Only the main batch decides whether there is anything to tabulate: failures of the
     // sensitivity batches are reported but must not suppress the main tables (they did, when the

@@ -6,16 +6,21 @@ use arthro::scenarios::{DriverOptions, ScenarioError, Series, SimulatedTrial};
 
 use crate::study::{SimulationFailure, series, solver_options};
 
-/// The per-frame outputs of one simulation (public units: deg, mm, N, N*m).
-#[derive(Debug, Clone, Default)]
+/// The per-frame outputs of one simulation (public units: deg, mm, N, N*m); what a shard
+/// stores of each simulation (`crate::study::shard`, values as bits).
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub(crate) struct Simulated {
     /// Canonical kinematics and loads, in [`CanonicalChannel::ALL`] order: one series each.
+    #[serde(with = "crate::study::shard::bits::vecs")]
     pub channels: Vec<Vec<f64>>,
     /// AP centre of pressure of the whole insert, mm.
+    #[serde(with = "crate::study::shard::bits::vec")]
     pub cop_ap_mm: Vec<f64>,
     /// LDCS spring load in AP (N) and IE (N*m) per frame (zero for LC and DC).
+    #[serde(with = "crate::study::shard::bits::vec")]
     pub spring_ap_n: Vec<f64>,
     /// See `spring_ap_n`.
+    #[serde(with = "crate::study::shard::bits::vec")]
     pub spring_ie_nm: Vec<f64>,
     /// Frames solved (the length of every series).
     pub frames: usize,

@@ -2,12 +2,14 @@
 //! progress bar ([`progress_bar`]), the one atomic file writer ([`write_file`]), the series of
 //! a simulation read by their [`Series`](arthro::scenarios::Series) ([`series`]), the failed
 //! simulation ([`SimulationFailure`]), the figures' canvas and panels ([`figure`]) and the
-//! claims with their verdicts, `claims.csv` and the reports' claims table ([`claims`]).
+//! claims with their verdicts, `claims.csv` and the reports' claims table ([`claims`]), and the
+//! split of a study over machines ([`shard`]).
 
 pub mod claims;
 pub mod failure;
 pub mod figure;
 mod series;
+pub mod shard;
 
 use std::path::{Path, PathBuf};
 
