@@ -33,7 +33,7 @@ enum Study {
 
 #[derive(Args, Debug, Clone)]
 struct MergeArgs {
-    /// The study the shards ran: lc-dc-ldcs.
+    /// The study the shards ran: lc-dc-ldcs or tibial-slope.
     study: String,
     /// Output directory of the assembled study.
     #[arg(long)]
@@ -127,6 +127,11 @@ struct TibialSlopeArgs {
     /// No progress bar.
     #[arg(long)]
     no_progress: bool,
+    /// Run only slice K of N of the simulations (K/N) and write their raw results to
+    /// OUT/shard.json; `reproductions merge tibial-slope --out DIR SHARD_DIR...` assembles the
+    /// study from all N (docs/cluster.md).
+    #[arg(long, value_name = "K/N", value_parser = parse_shard)]
+    shard: Option<reproductions::study::shard::Shard>,
 }
 
 fn parse_fregly_implant(s: &str) -> Result<FreglyImplant, String> {
@@ -194,18 +199,23 @@ fn lc_dc_ldcs_job(args: &LcDcLdcsArgs) -> Job {
     }
 }
 
-/// The study's arguments on the command line (after `lc-dc-ldcs`), for a shard to record.
-fn study_arguments() -> Vec<String> {
+/// The study's arguments on the command line (after the subcommand `study`), for a shard to
+/// record.
+fn study_arguments(study: &str) -> Vec<String> {
     let args: Vec<String> = std::env::args().collect();
     let start = args
         .iter()
-        .position(|a| a == "lc-dc-ldcs")
+        .position(|a| a == study)
         .map_or(args.len(), |i| i + 1);
     reproductions::study::shard::recorded_arguments(&args[start..])
 }
 
-fn lc_dc_ldcs_shard(job: &Job, shard: reproductions::study::shard::Shard) -> ExitCode {
-    match job.run_shard(shard, study_arguments()) {
+fn report_shard(
+    study: &str,
+    shard: reproductions::study::shard::Shard,
+    outcome: Result<reproductions::study::shard::ShardOutcome, reproductions::Error>,
+) -> ExitCode {
+    match outcome {
         Ok(o) => {
             println!(
                 "shard {}/{}: {} of {} simulations; wrote {}",
@@ -218,51 +228,61 @@ fn lc_dc_ldcs_shard(job: &Job, shard: reproductions::study::shard::Shard) -> Exi
             exit_listing(&o.failures)
         }
         Err(e) => {
-            eprintln!("reproductions lc-dc-ldcs --shard: {e}");
+            eprintln!("reproductions {study} --shard: {e}");
             ExitCode::FAILURE
         }
     }
 }
 
 fn merge(args: MergeArgs) -> ExitCode {
-    if args.study != reproductions::lc_dc_ldcs::STUDY {
-        eprintln!(
-            "reproductions merge: study {:?}: only lc-dc-ldcs runs in shards",
-            args.study
-        );
-        return ExitCode::FAILURE;
-    }
-    let recorded = match reproductions::lc_dc_ldcs::read_merge(&args.shards) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("reproductions merge: {e}");
-            return ExitCode::FAILURE;
-        }
+    let fail = |m: String| {
+        eprintln!("reproductions merge: {m}");
+        ExitCode::FAILURE
     };
-    let argv = ["reproductions", "lc-dc-ldcs"]
+    let Some(first) = args.shards.first() else {
+        return fail("give the shards' folders".into());
+    };
+    let (study, recorded) = match reproductions::study::shard::recorded(first) {
+        Ok(r) => r,
+        Err(e) => return fail(e.to_string()),
+    };
+    if study != args.study {
+        return fail(format!(
+            "{} holds a shard of {study}, not of {}",
+            first.display(),
+            args.study
+        ));
+    }
+    let argv = ["reproductions".to_string(), study.clone()]
         .into_iter()
-        .map(String::from)
         .chain(recorded);
-    let study = match Cli::try_parse_from(argv) {
+    match Cli::try_parse_from(argv) {
         Ok(Cli {
             study: Study::LcDcLdcs(a),
-        }) => a,
-        Ok(_) => unreachable!("the arguments were parsed as lc-dc-ldcs"),
-        Err(e) => {
-            eprintln!("reproductions merge: the shards' recorded arguments do not parse: {e}");
-            return ExitCode::FAILURE;
+        }) => {
+            let mut job = lc_dc_ldcs_job(&a);
+            job.out = args.out;
+            job.progress = !args.no_progress;
+            report_lc_dc_ldcs(&job, job.merge(&args.shards))
         }
-    };
-    let mut job = lc_dc_ldcs_job(&study);
-    job.out = args.out;
-    job.progress = !args.no_progress;
-    report_lc_dc_ldcs(&job, job.merge(&args.shards))
+        Ok(Cli {
+            study: Study::TibialSlope(a),
+        }) => {
+            let mut job = tibial_slope_job(&a);
+            job.out = args.out;
+            job.progress = !args.no_progress;
+            report_tibial_slope(&job, job.merge(&args.shards))
+        }
+        Ok(_) => fail(format!("{study} does not run in shards")),
+        Err(e) => fail(format!("the shards' recorded arguments do not parse: {e}")),
+    }
 }
 
 fn lc_dc_ldcs(args: LcDcLdcsArgs) -> ExitCode {
     let job = lc_dc_ldcs_job(&args);
     if let Some(shard) = args.shard {
-        return lc_dc_ldcs_shard(&job, shard);
+        let study = reproductions::lc_dc_ldcs::STUDY;
+        return report_shard(study, shard, job.run_shard(shard, study_arguments(study)));
     }
     report_lc_dc_ldcs(&job, job.run())
 }
@@ -300,14 +320,29 @@ fn report_lc_dc_ldcs(
     exit_listing(&outcome.failures)
 }
 
-fn tibial_slope(args: TibialSlopeArgs) -> ExitCode {
-    let job = reproductions::tibial_slope::Job {
-        out: args.out,
-        data: args.data,
+fn tibial_slope_job(args: &TibialSlopeArgs) -> reproductions::tibial_slope::Job {
+    reproductions::tibial_slope::Job {
+        out: args.out.clone(),
+        data: args.data.clone(),
         quick: args.quick,
         progress: !args.no_progress,
-    };
-    let outcome = match job.run() {
+    }
+}
+
+fn tibial_slope(args: TibialSlopeArgs) -> ExitCode {
+    let job = tibial_slope_job(&args);
+    if let Some(shard) = args.shard {
+        let study = reproductions::tibial_slope::STUDY;
+        return report_shard(study, shard, job.run_shard(shard, study_arguments(study)));
+    }
+    report_tibial_slope(&job, job.run())
+}
+
+fn report_tibial_slope(
+    job: &reproductions::tibial_slope::Job,
+    outcome: Result<reproductions::tibial_slope::Outcome, reproductions::Error>,
+) -> ExitCode {
+    let outcome = match outcome {
         Ok(o) => o,
         Err(e) => {
             eprintln!("reproductions tibial-slope: {e}");

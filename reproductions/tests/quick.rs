@@ -188,7 +188,11 @@ fn quick_run_writes_every_output_and_the_claims_hold_in_direction() {
                 .unwrap()
         })
         .collect();
-    assert!(!fills.is_empty() && fills.len().is_multiple_of(3), "{}", fills.len());
+    assert!(
+        !fills.is_empty() && fills.len().is_multiple_of(3),
+        "{}",
+        fills.len()
+    );
     for third in fills.chunks(fills.len() / 3) {
         assert!(
             third.iter().any(|f| !f.eq_ignore_ascii_case("#E1E1E1")),

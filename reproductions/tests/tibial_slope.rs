@@ -136,3 +136,66 @@ fn quick_sweep_writes_every_output_and_the_femur_moves_posteriorly_with_slope() 
         );
     }
 }
+
+#[test]
+fn the_sweep_run_in_three_shards_and_merged_equals_the_unsplit_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let data = tmp.path().join("data");
+    std::fs::create_dir_all(&data).unwrap();
+    write_trial(&data, "K5R_level_walking", "level walking", 20.0);
+    write_trial(&data, "K5R_squat", "squat", 60.0);
+    let run = |extra: &[&str]| {
+        let out = Command::new(env!("CARGO_BIN_EXE_reproductions"))
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    };
+    let dir = |n: &str| tmp.path().join(n).to_str().unwrap().to_string();
+    let study = [
+        "tibial-slope",
+        "--quick",
+        "--no-progress",
+        "--data",
+        data.to_str().unwrap(),
+    ];
+    run(&[&study[..], &["--out", &dir("whole")]].concat());
+    for k in 1..=3 {
+        let shard = format!("{k}/3");
+        run(&[
+            &study[..],
+            &["--shard", &shard, "--out", &dir(&format!("s{k}"))],
+        ]
+        .concat());
+    }
+    run(&[
+        "merge",
+        "tibial-slope",
+        "--out",
+        &dir("merged"),
+        &dir("s3"),
+        &dir("s1"),
+        &dir("s2"),
+    ]);
+    for entry in std::fs::read_dir(tmp.path().join("whole")).unwrap() {
+        let name = entry.unwrap().file_name();
+        let a = std::fs::read_to_string(tmp.path().join("whole").join(&name)).unwrap();
+        let b = std::fs::read_to_string(tmp.path().join("merged").join(&name)).unwrap();
+        if name == "report.md" {
+            // Only the batch's wall time differs: the merge reports the longest shard's.
+            let strip = |r: &str| {
+                r.lines()
+                    .filter(|l| !l.contains("wall time for the batch"))
+                    .collect::<Vec<_>>()
+                    .join("\n")
+            };
+            assert_eq!(strip(&a), strip(&b));
+        } else {
+            assert!(a == b, "{name:?} differs");
+        }
+    }
+}

@@ -10,7 +10,8 @@ use super::{
 };
 use crate::Error;
 use crate::implant::{ElementSizes, ImplantSource, LoadedImplant, load};
-use crate::study::shard::{SHARD_FILE, Shard, read_shards};
+use crate::study::SimulationFailure;
+use crate::study::shard::{Shard, read_shards};
 use datasets_synthetic as synth;
 use synth::generate::default_cache_dir;
 
@@ -138,7 +139,7 @@ impl Job {
     /// # Errors
     /// As [`Job::run`]; shards that are not one complete split of this study.
     pub fn merge(&self, dirs: &[PathBuf]) -> Result<Outcome, Error> {
-        let merged = read_shards::<Simulated>(STUDY, dirs)?;
+        let merged = read_shards::<Result<Simulated, SimulationFailure>>(STUDY, dirs)?;
         let i = self.inputs()?;
         merge_study(
             i.trials,
@@ -219,28 +220,4 @@ impl Job {
             options,
         })
     }
-}
-
-/// The study arguments recorded in the shard files of `dirs` (the first one's: [`Job::merge`]
-/// checks that all agree), for the command line to rebuild the [`Job`] from.
-///
-/// # Errors
-/// A missing or unreadable shard file.
-pub fn read_merge(dirs: &[PathBuf]) -> Result<Vec<String>, Error> {
-    let first = dirs
-        .first()
-        .ok_or_else(|| Error::Input("merge: give the shards' folders".into()))?;
-    recorded_arguments_of(first)
-}
-
-/// The `arguments` field of `dir/shard.json`.
-fn recorded_arguments_of(dir: &Path) -> Result<Vec<String>, Error> {
-    let path = dir.join(SHARD_FILE);
-    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
-    let v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| Error::Input(format!("{}: not a shard file: {e}", path.display())))?;
-    v["arguments"]
-        .as_array()
-        .and_then(|a| a.iter().map(|x| x.as_str().map(String::from)).collect())
-        .ok_or_else(|| Error::Input(format!("{}: no arguments recorded", path.display())))
 }

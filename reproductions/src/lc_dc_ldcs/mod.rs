@@ -25,11 +25,12 @@ use arthro::scenarios::{Progress, ScenarioPreset, TrialJob, simulate_batch};
 
 use crate::Error;
 use crate::implant::LoadedImplant;
+pub use crate::study::shard::ShardOutcome;
 use crate::study::shard::{Merged, Record, Shard, ShardFile};
 
 pub use crate::study::SimulationFailure;
 pub use inputs::{TrialInput, load_trials};
-pub use job::{Job, QUICK_TRIALS, read_merge};
+pub use job::{Job, QUICK_TRIALS};
 
 /// The three scenarios of the paper's Table 1, in report order.
 pub const SCENARIOS: [ScenarioPreset; 3] =
@@ -353,19 +354,6 @@ fn plan_all(
     Ok(plans)
 }
 
-/// What a shard did: the simulations it ran, the failed ones, the shard file.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ShardOutcome {
-    /// Simulations this shard ran.
-    pub simulations: usize,
-    /// Simulations of the whole study.
-    pub total: usize,
-    /// The failed ones among them.
-    pub failures: Vec<SimulationFailure>,
-    /// The shard file written.
-    pub file: PathBuf,
-}
-
 /// Runs slice `shard` of the study's simulations (numbered as [`crate::study::shard`] says)
 /// and writes their results to `out/shard.json`, with `arguments` (the study's arguments,
 /// recorded for `merge`).
@@ -402,7 +390,11 @@ pub fn run_shard(
                     }
                     failures.push(f);
                 }
-                records.push(Record::new(offset + j, secs, result));
+                records.push(Record {
+                    job: offset + j,
+                    seconds: secs,
+                    result,
+                });
             }
         }
         offset += planned.jobs.len();
@@ -428,7 +420,7 @@ pub(crate) fn merge_study(
     sensitivity: Vec<(f64, Vec<TrialInput>)>,
     implant: &LoadedImplant,
     options: &StudyOptions,
-    merged: Merged<run::Simulated>,
+    merged: Merged<Result<run::Simulated, SimulationFailure>>,
     out: &Path,
 ) -> Result<Outcome, Error> {
     let plans = plan_all(trials, sensitivity, options)?;

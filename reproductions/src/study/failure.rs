@@ -8,7 +8,11 @@ use crate::Error;
 /// One simulation that failed: it could not run, frames did not converge, or its output could
 /// not be read. Failed simulations are not errors of a run: a study lists them, leaves them
 /// (or their failed frames) out of its tables and exits non-zero.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(
+    into = "crate::study::shard::RecordedFailure",
+    try_from = "crate::study::shard::RecordedFailure"
+)]
 pub struct SimulationFailure {
     /// The simulation, as the study names it (`K5R_squat LDCS`, `walking slope +7 deg`,
     /// `analysis 2 SI +0.5`).

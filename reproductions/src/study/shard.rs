@@ -124,7 +124,7 @@ pub(crate) mod bits {
 
 /// A [`FrameReport`] in a shard file.
 #[derive(Debug, Clone, Serialize, Deserialize)]
-struct RecordedFrame {
+pub struct RecordedFrame {
     frame: usize,
     #[serde(with = "bits")]
     time_s: f64,
@@ -184,14 +184,28 @@ impl RecordedFrame {
     }
 }
 
-/// A [`SimulationFailure`] in a shard file.
+/// A [`SimulationFailure`] in a shard file (its serde form).
 #[derive(Debug, Clone, Serialize, Deserialize)]
-pub(crate) struct RecordedFailure {
+pub struct RecordedFailure {
     simulation: String,
     frames: usize,
     not_run: Option<String>,
     output: Option<String>,
     failed: Option<(usize, RecordedFrame)>,
+}
+
+impl From<SimulationFailure> for RecordedFailure {
+    fn from(f: SimulationFailure) -> Self {
+        Self::from(&f)
+    }
+}
+
+impl TryFrom<RecordedFailure> for SimulationFailure {
+    type Error = String;
+
+    fn try_from(r: RecordedFailure) -> Result<Self, String> {
+        r.failure()
+    }
 }
 
 impl From<&SimulationFailure> for RecordedFailure {
@@ -236,24 +250,14 @@ impl RecordedFailure {
     }
 }
 
-/// One simulation of a shard: its number, the CPU seconds it took, its result.
+/// One simulation of a shard: its number, the CPU seconds it took, its result (the study's
+/// own reduced type).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub(crate) struct Record<T> {
     pub job: usize,
     #[serde(with = "bits")]
     pub seconds: f64,
-    pub result: Result<T, RecordedFailure>,
-}
-
-impl<T> Record<T> {
-    /// A record of simulation `job`.
-    pub fn new(job: usize, seconds: f64, result: Result<T, SimulationFailure>) -> Self {
-        Self {
-            job,
-            seconds,
-            result: result.map_err(|f| RecordedFailure::from(&f)),
-        }
-    }
+    pub result: T,
 }
 
 /// What one shard writes.
@@ -307,10 +311,23 @@ impl<T: Serialize> ShardFile<T> {
     }
 }
 
+/// What a shard did: the simulations it ran, the failed ones, the shard file.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ShardOutcome {
+    /// Simulations this shard ran.
+    pub simulations: usize,
+    /// Simulations of the whole study.
+    pub total: usize,
+    /// The failed ones among them.
+    pub failures: Vec<SimulationFailure>,
+    /// The shard file written.
+    pub file: PathBuf,
+}
+
 /// The simulations of a study, merged from its shards.
 pub(crate) struct Merged<T> {
     /// Every simulation's result and CPU seconds, in number order.
-    pub results: Vec<(Result<T, SimulationFailure>, f64)>,
+    pub results: Vec<(T, f64)>,
     /// Per batch, the longest of the shards' wall times, s.
     pub wall_seconds: Vec<f64>,
 }
@@ -331,6 +348,29 @@ pub fn recorded_arguments(args: &[String]) -> Vec<String> {
         }
     }
     kept
+}
+
+/// The study and the arguments that the shard file in `dir` records (what `merge` rebuilds the
+/// study's job from; [`read_shards`] then checks the whole split).
+///
+/// # Errors
+/// A missing or unreadable shard file.
+pub fn recorded(dir: &Path) -> Result<(String, Vec<String>), Error> {
+    let path = dir.join(SHARD_FILE);
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::io(&path, e))?;
+    let v: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| Error::Input(format!("{}: not a shard file: {e}", path.display())))?;
+    let study = v["study"].as_str().map(String::from);
+    let arguments: Option<Vec<String>> = v["arguments"]
+        .as_array()
+        .and_then(|a| a.iter().map(|x| x.as_str().map(String::from)).collect());
+    match (study, arguments) {
+        (Some(s), Some(a)) => Ok((s, a)),
+        _ => Err(Error::Input(format!(
+            "{}: not a shard file (no study or arguments)",
+            path.display()
+        ))),
+    }
 }
 
 /// Reads the shard files of `dirs` (each `DIR/`[`SHARD_FILE`]) of `study` and checks that they
@@ -407,8 +447,7 @@ pub(crate) fn read_shards<T: for<'de> Deserialize<'de>>(
     }
     let batches = first.wall_seconds.len();
     let mut wall_seconds = vec![0.0f64; batches];
-    let mut results: Vec<Option<(Result<T, SimulationFailure>, f64)>> =
-        (0..jobs).map(|_| None).collect();
+    let mut results: Vec<Option<(T, f64)>> = (0..jobs).map(|_| None).collect();
     for (path, f) in files {
         for (w, s) in wall_seconds.iter_mut().zip(&f.wall_seconds) {
             *w = w.max(*s);
@@ -426,13 +465,7 @@ pub(crate) fn read_shards<T: for<'de> Deserialize<'de>>(
                     shard.index
                 )));
             }
-            let result = match r.result {
-                Ok(t) => Ok(t),
-                Err(f) => Err(f
-                    .failure()
-                    .map_err(|e| Error::Input(format!("{}: {e}", path.display())))?),
-            };
-            results[r.job] = Some((result, r.seconds));
+            results[r.job] = Some((r.result, r.seconds));
         }
     }
     let results = results
@@ -507,11 +540,8 @@ mod tests {
                 },
             },
         };
-        let text = serde_json::to_string(&RecordedFailure::from(&f)).unwrap();
-        let back = serde_json::from_str::<RecordedFailure>(&text)
-            .unwrap()
-            .failure()
-            .unwrap();
+        let text = serde_json::to_string(&f).unwrap();
+        let back: SimulationFailure = serde_json::from_str(&text).unwrap();
         assert_eq!(back.to_string(), f.to_string());
         let FailureCause::Frames { first, .. } = back.cause else {
             panic!()

@@ -7,10 +7,14 @@ use arthro::data::Trial;
 use arthro::geometry::implant::ImplantPreset;
 use datasets_synthetic as synth;
 
-use super::{ActivityInput, Outcome, QUICK_SLOPES_DEG, SLOPES_DEG, StudyOptions, run_study};
+use super::{
+    ActivityInput, Outcome, QUICK_SLOPES_DEG, SLOPES_DEG, StudyOptions, merge_study, run_shard,
+    run_study,
+};
 use crate::Error;
-use crate::implant::{ElementSizes, ImplantSource, load};
+use crate::implant::{ElementSizes, ImplantSource, LoadedImplant, load};
 use crate::lc_dc_ldcs::{FilterReading, TrialInput, load_trials};
+use crate::study::shard::Shard;
 
 /// The activities of the paper: (trial file stem, label). The paper's subject is CAMS-Knee K5R;
 /// here it is the synthetic K5R of datasets-synthetic (95.6 kg, right knee), or any trials with
@@ -136,6 +140,47 @@ impl Job {
     /// # Errors
     /// As [`run_study`], and loading the implant or the trials.
     pub fn run(&self) -> Result<Outcome, Error> {
+        let (implant, params, inputs, options) = self.setup()?;
+        run_study(&inputs, &implant, &params, &options, &self.out)
+    }
+
+    /// Runs slice `shard` of the sweep and writes its results to `out/shard.json`, recording
+    /// `arguments` (the study's command-line arguments) for `reproductions merge`.
+    ///
+    /// # Errors
+    /// As [`Job::run`].
+    pub fn run_shard(
+        &self,
+        shard: Shard,
+        arguments: Vec<String>,
+    ) -> Result<crate::study::shard::ShardOutcome, Error> {
+        let (implant, params, inputs, options) = self.setup()?;
+        run_shard(
+            &inputs, &implant, &params, &options, shard, arguments, &self.out,
+        )
+    }
+
+    /// Assembles the sweep from the shards in `dirs` into `out`.
+    ///
+    /// # Errors
+    /// As [`Job::run`]; shards that are not one complete split of this sweep.
+    pub fn merge(&self, dirs: &[PathBuf]) -> Result<Outcome, Error> {
+        let (implant, params, inputs, options) = self.setup()?;
+        merge_study(&inputs, &implant, &params, &options, dirs, &self.out)
+    }
+
+    #[allow(clippy::type_complexity)]
+    fn setup(
+        &self,
+    ) -> Result<
+        (
+            LoadedImplant,
+            arthro::geometry::implant::ImplantParams,
+            Vec<ActivityInput>,
+            StudyOptions,
+        ),
+        Error,
+    > {
         let sizes = if self.quick {
             ElementSizes::COARSE
         } else {
@@ -162,6 +207,6 @@ impl Job {
             progress: self.progress,
             provenance,
         };
-        run_study(&inputs, &implant, &params, &options, &self.out)
+        Ok((implant, params, inputs, options))
     }
 }

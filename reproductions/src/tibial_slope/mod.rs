@@ -29,6 +29,7 @@ use arthro::geometry::JointCoordinates;
 
 use crate::Error;
 use crate::implant::LoadedImplant;
+use crate::study::shard::{Record, Shard, ShardFile, read_shards};
 
 pub use crate::study::SimulationFailure;
 pub use job::{ACTIVITIES, Job};
@@ -84,6 +85,32 @@ pub struct StudyOptions {
     pub provenance: Vec<String>,
 }
 
+/// The study's subcommand, as shard files name it.
+pub const STUDY: &str = "tibial-slope";
+
+/// What the sweep's simulations need besides the inputs: the ligament bundles and the nominal
+/// pose of the baseline implant.
+fn setup(
+    inputs: &[ActivityInput],
+    params: &arthro::geometry::implant::ImplantParams,
+    options: &StudyOptions,
+) -> Result<(Vec<ligaments::Bundle>, JointCoordinates), Error> {
+    if inputs.is_empty() || options.slopes_deg.len() < 2 {
+        return Err(Error::Input(
+            "the sweep needs at least one activity and two slopes".into(),
+        ));
+    }
+    let bundles = ligaments::bundles(
+        params,
+        &transform::SlopeTransform::k5r(transform::BASELINE_SLOPE_DEG),
+    )?;
+    let nominal = JointCoordinates {
+        si: params.femur.distal_radius_mm,
+        ..JointCoordinates::default()
+    };
+    Ok((bundles, nominal))
+}
+
 /// Runs the sweep on `inputs` and writes every output into `out`.
 ///
 /// # Errors
@@ -96,37 +123,117 @@ pub fn run_study(
     options: &StudyOptions,
     out: &Path,
 ) -> Result<Outcome, Error> {
-    if inputs.is_empty() || options.slopes_deg.len() < 2 {
-        return Err(Error::Input(
-            "the sweep needs at least one activity and two slopes".into(),
-        ));
-    }
+    let (bundles, nominal) = setup(inputs, params, options)?;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let bundles = ligaments::bundles(
-        params,
-        &transform::SlopeTransform::k5r(transform::BASELINE_SLOPE_DEG),
-    )?;
-    let nominal = JointCoordinates {
-        si: params.femur.distal_radius_mm,
-        ..JointCoordinates::default()
-    };
-    let batch = run::simulate(
+    let (outcomes, wall) = run::simulate(
         inputs,
         &options.slopes_deg,
         implant,
         &bundles,
         nominal,
         options.progress,
+        |_| true,
     )?;
-    let computed = tables::compute(&batch);
+    let batch = run::assemble(
+        inputs,
+        &options.slopes_deg,
+        outcomes.into_iter().flatten().collect(),
+        wall,
+    )?;
+    finish(&batch, &bundles, implant, inputs, options, out)
+}
+
+/// Runs slice `shard` of the sweep's simulations (activity by activity, slope by slope) and
+/// writes their results to `out/shard.json` with `arguments` (recorded for `merge`); returns
+/// the simulations run, the study's total, the failures and the file.
+///
+/// # Errors
+/// As [`run_study`].
+pub fn run_shard(
+    inputs: &[ActivityInput],
+    implant: &LoadedImplant,
+    params: &arthro::geometry::implant::ImplantParams,
+    options: &StudyOptions,
+    shard: Shard,
+    arguments: Vec<String>,
+    out: &Path,
+) -> Result<crate::study::shard::ShardOutcome, Error> {
+    let (bundles, nominal) = setup(inputs, params, options)?;
+    let (outcomes, wall) = run::simulate(
+        inputs,
+        &options.slopes_deg,
+        implant,
+        &bundles,
+        nominal,
+        options.progress,
+        |j| shard.owns(j),
+    )?;
+    let total = outcomes.len();
+    let records: Vec<Record<run::JobOutcome>> = outcomes
+        .into_iter()
+        .enumerate()
+        .filter_map(|(job, o)| {
+            o.map(|result| Record {
+                job,
+                seconds: 0.0,
+                result,
+            })
+        })
+        .collect();
+    let failures = records
+        .iter()
+        .flat_map(|r| r.result.failures().to_vec())
+        .collect();
+    let simulations = records.len();
+    let file = ShardFile::new(STUDY, arguments, shard, total, vec![wall], records).write(out)?;
+    Ok(crate::study::shard::ShardOutcome {
+        simulations,
+        total,
+        failures,
+        file,
+    })
+}
+
+/// Assembles the sweep from its shards (read from `dirs`; this job's arguments are theirs) and
+/// writes what [`run_study`] writes; the wall time is the longest shard's.
+///
+/// # Errors
+/// As [`run_study`]; shards that are not one complete split of this sweep.
+pub fn merge_study(
+    inputs: &[ActivityInput],
+    implant: &LoadedImplant,
+    params: &arthro::geometry::implant::ImplantParams,
+    options: &StudyOptions,
+    dirs: &[PathBuf],
+    out: &Path,
+) -> Result<Outcome, Error> {
+    let (bundles, _) = setup(inputs, params, options)?;
+    let merged = read_shards::<run::JobOutcome>(STUDY, dirs)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let wall = merged.wall_seconds.first().copied().unwrap_or(0.0);
+    let outcomes = merged.results.into_iter().map(|(o, _)| o).collect();
+    let batch = run::assemble(inputs, &options.slopes_deg, outcomes, wall)?;
+    finish(&batch, &bundles, implant, inputs, options, out)
+}
+
+/// Tables, figures, claims and report of the simulated sweep.
+fn finish(
+    batch: &run::Batch,
+    bundles: &[ligaments::Bundle],
+    implant: &LoadedImplant,
+    inputs: &[ActivityInput],
+    options: &StudyOptions,
+    out: &Path,
+) -> Result<Outcome, Error> {
+    let computed = tables::compute(batch);
     let mut files = tables::write_tables(&computed, out)?;
-    files.extend(figures::draw(&batch, &computed, out)?);
-    let claims: Vec<_> = report::findings(&batch, &computed)
+    files.extend(figures::draw(batch, &computed, out)?);
+    let claims: Vec<_> = report::findings(batch, &computed)
         .into_iter()
         .map(|(_, k)| k)
         .collect();
     files.push(crate::study::write_claims(out, &claims)?);
-    let text = report::render(&batch, &computed, &bundles, implant, inputs, options);
+    let text = report::render(batch, &computed, bundles, implant, inputs, options);
     files.push(crate::study::write_file(out, "report.md", &text)?);
     Ok(Outcome {
         simulations: inputs.len() * options.slopes_deg.len(),
