@@ -134,7 +134,7 @@ impl Job {
     }
 
     /// Assembles the study from the shards in `dirs` (this job built from the arguments they
-    /// recorded: [`read_merge`]) into `out`.
+    /// recorded: `crate::study::shard::recorded`) into `out`.
     ///
     /// # Errors
     /// As [`Job::run`]; shards that are not one complete split of this study.

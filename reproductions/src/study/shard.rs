@@ -351,7 +351,7 @@ pub fn recorded_arguments(args: &[String]) -> Vec<String> {
 }
 
 /// The study and the arguments that the shard file in `dir` records (what `merge` rebuilds the
-/// study's job from; [`read_shards`] then checks the whole split).
+/// study's job from; the merge then checks the whole split).
 ///
 /// # Errors
 /// A missing or unreadable shard file.
