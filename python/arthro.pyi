@@ -1,7 +1,7 @@
 """Type stubs of the arthro extension module (units in the docstrings: Hz, deg, mm, N, N*m, MPa)."""
 
 import os
-from typing import Literal, Mapping, Optional, Sequence, Tuple, Union, overload
+from typing import Any, Literal, Mapping, Optional, Sequence, Tuple, Union, overload
 
 import numpy as np
 import numpy.typing as npt
@@ -184,10 +184,47 @@ ScenarioArg = Union[
 ]
 
 def simulate(
-    model: ContactModel,
+    model: Union[ContactModel, PathLike],
     trial: Union[PathLike, Mapping[str, ArrayLike]],
     scenario: ScenarioArg,
     start: Optional[Pose] = None,
     as_frame: Optional[bool] = None,
 ) -> "Union[dict[str, FloatArray], pandas.DataFrame]":  # noqa: F821
     """A trial frame by frame; the columns of `arthro simulate`'s output, with status."""
+
+# OpenSim models (SI units: m, rad, N, N*m)
+
+class OsimModel:
+    """An OpenSim .osim model as arthro reads it."""
+
+    def __init__(self, path: PathLike) -> None: ...
+    @property
+    def coordinate_names(self) -> list[str]: ...
+    @property
+    def path_names(self) -> list[str]: ...
+    @property
+    def muscle_names(self) -> list[str]: ...
+    @property
+    def warnings(self) -> list[str]: ...
+    @property
+    def not_understood(self) -> list[str]: ...
+    def default_coordinates(self) -> FloatArray:
+        """The coordinates' defaults (rad or m), in coordinate_names order."""
+    def paths(
+        self, q: ArrayLike, moment_arms: Sequence[str] = ...
+    ) -> tuple[FloatArray, dict[str, FloatArray]]:
+        """Path lengths (m) and moment arms about the named coordinates at pose q."""
+    def path_tables(
+        self, coordinates: PathLike, moment_arms: Sequence[str] = ...
+    ) -> dict[str, Any]:
+        """`arthro model paths`: {"lengths": {...}, "moment_arms": {coord: {...}}}."""
+    def inverse_dynamics(
+        self,
+        coordinates: PathLike,
+        external_loads: Optional[PathLike] = None,
+        lowpass_hz: Optional[float] = None,
+        start: Optional[float] = None,
+        end: Optional[float] = None,
+        include_forces: bool = False,
+    ) -> dict[str, FloatArray]:
+        """`arthro model id`: time_s and <coordinate>_moment (N*m) / _force (N)."""

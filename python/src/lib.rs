@@ -6,7 +6,9 @@
 //!   `scipy.signal` (arthro-signal);
 //! - [`contact`]: the elastic-foundation contact model of a femoral and an insert surface
 //!   (arthro-contact, arthro-geometry);
-//! - [`simulate`]: a measured trial, frame by frame, under a control scenario (arthro-scenarios).
+//! - [`simulate`]: a measured trial, frame by frame, under a control scenario (arthro-scenarios);
+//! - [`musculo`]: OpenSim models: path lengths, moment arms and inverse dynamics
+//!   (arthro-musculo, SI units).
 //!
 //! Units are those of the Rust crates at their I/O boundary (`docs/conventions.md`): Hz; angles
 //! in degrees, lengths in mm, forces in N, moments in N*m, pressures in MPa. Arrays go in and
@@ -16,6 +18,7 @@
 
 mod contact;
 mod error;
+mod musculo;
 mod signal;
 mod simulate;
 
@@ -28,7 +31,10 @@ use pyo3::prelude::*;
 /// - Contact: ``ContactModel.from_preset`` / ``from_stl`` and ``ContactModel.evaluate(pose)``
 ///   -> ``ContactResult`` (poses in degrees and mm; N, N*m, mm^2, MPa).
 /// - Simulation: ``simulate(model, trial, scenario)`` -> the output channels of
-///   ``arthro simulate``, with the per-frame status.
+///   ``arthro simulate``, with the per-frame status (``model``: a ContactModel or a joint-model
+///   file with ligaments).
+/// - OpenSim models: ``OsimModel(path)`` with ``paths``, ``path_tables`` and
+///   ``inverse_dynamics`` (SI units: m, rad, N, N*m).
 ///
 /// Errors are raised as ``ArthroError`` (a ValueError) with the Rust message. Units and frames:
 /// docs/conventions.md (tibial implant frame of a right knee).
@@ -39,5 +45,6 @@ fn arthro(m: &Bound<'_, PyModule>) -> PyResult<()> {
     signal::register(m)?;
     contact::register(m)?;
     simulate::register(m)?;
+    musculo::register(m)?;
     Ok(())
 }

@@ -3,9 +3,14 @@
 
 use std::path::{Path, PathBuf};
 
+use arthro_contact::AnyLaw;
 use arthro_data::{CanonicalChannel, Trial};
+use arthro_geometry::JointCoordinates;
 use arthro_scenarios::driver::channels;
-use arthro_scenarios::{DriverOptions, JointModel, ScenarioBuilder, ScenarioPreset, ScenarioSpec};
+use arthro_scenarios::{
+    BuildOptions, DriverOptions, JointModel, JointModelSpec, ScenarioBuilder, ScenarioPreset,
+    ScenarioSpec,
+};
 use numpy::{AllowTypeChange, IntoPyArray, PyArrayLike1};
 use pyo3::exceptions::PyRuntimeWarning;
 use pyo3::prelude::*;
@@ -99,6 +104,24 @@ fn scenario_from_py(
     ))
 }
 
+/// A `ContactModel` (contact only), or a joint-model file (TOML) built as `arthro simulate`
+/// builds it, with its ligaments and its start pose.
+fn joint_model_from_py(
+    model: &Bound<'_, PyAny>,
+) -> PyResult<(JointModel<AnyLaw>, Option<JointCoordinates>)> {
+    if let Ok(contact) = model.cast::<PyContactModel>() {
+        return Ok((JointModel::new(contact.get().model.clone()), None));
+    }
+    if model.is_instance_of::<PyString>() || model.hasattr("__fspath__")? {
+        let path: PathBuf = model.extract()?;
+        let built = JointModelSpec::load(&path, &BuildOptions::default()).map_err(|e| to_py(&e))?;
+        return Ok((built.model, built.start));
+    }
+    Err(arthro_error(
+        "a model is a ContactModel or a joint-model file (TOML, docs/joint-model.md)",
+    ))
+}
+
 fn read_scenario_file(path: &Path) -> PyResult<Box<dyn ScenarioBuilder>> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| arthro_error(format!("reading the scenario file {}: {e}", path.display())))?;
@@ -116,8 +139,10 @@ fn read_scenario_file(path: &Path) -> PyResult<Box<dyn ScenarioBuilder>> {
 ///
 /// Parameters
 /// ----------
-/// model : ContactModel
-///     The joint's contact (no ligaments).
+/// model : ContactModel, str or os.PathLike
+///     The joint's contact (no ligaments), or a joint-model file (TOML, docs/joint-model.md:
+///     the implant, the law, the contact options and the ligaments; its ``[start]`` is the
+///     first frame's start unless ``start`` is given), as ``arthro simulate --model`` reads it.
 /// trial : str, os.PathLike or mapping
 ///     A canonical trial CSV, or columns ``time_s`` (s) and the twelve canonical channels
 ///     ``fe_deg, aa_deg, ie_deg`` (deg), ``ml_mm, ap_mm, si_mm`` (mm), ``force_ml_N,
@@ -146,23 +171,23 @@ fn read_scenario_file(path: &Path) -> PyResult<Box<dyn ScenarioBuilder>> {
 /// Raises
 /// ------
 /// ArthroError
-///     An unreadable trial or scenario, a trial without the canonical channels, non-finite
-///     values.
+///     An unreadable trial, scenario or model file, a trial without the canonical channels,
+///     non-finite values.
 #[pyfunction]
 #[pyo3(signature = (model, trial, scenario, start = None, as_frame = None))]
 fn simulate<'py>(
     py: Python<'py>,
-    model: &Bound<'py, PyContactModel>,
+    model: &Bound<'py, PyAny>,
     trial: &Bound<'py, PyAny>,
     scenario: &Bound<'py, PyAny>,
     start: Option<&Bound<'py, PyAny>>,
     as_frame: Option<bool>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let joint = JointModel::new(model.get().model.clone());
+    let (joint, file_start) = joint_model_from_py(model)?;
     let input = trial_from_py(py, trial)?;
     let scenario = scenario_from_py(py, scenario)?;
     let options = DriverOptions {
-        start: start.map(pose_from_py).transpose()?,
+        start: start.map(pose_from_py).transpose()?.or(file_start),
         ..DriverOptions::default()
     };
     let pandas = match as_frame {

@@ -130,3 +130,23 @@ def test_trial_without_time_raises():
 def test_invalid_scenario_raises(examples, scenario, message):
     with pytest.raises(arthro.ArthroError, match=message):
         arthro.simulate(model(), examples / "trial.csv", scenario)
+
+
+def test_simulate_takes_a_model_file_with_ligaments_as_the_cli_does(cli, examples):
+    # model_stl.toml of docs/simulate.md: STL surfaces, a linear layer, an MCL and a start pose.
+    files = doc_files()
+    (examples / "model_stl.toml").write_text(files["model_stl.toml"])
+    cli("mesh", "implant", "--preset", "ultra-congruent", "--element-size", "2", "--out-dir",
+        examples)
+    out = examples / "out_ligament.csv"
+    cli("simulate", "--model", examples / "model_stl.toml", "--trial", examples / "trial.csv",
+        "--scenario", "lc", "-o", out)
+    got = arthro.simulate(examples / "model_stl.toml", examples / "trial.csv", "lc",
+                          as_frame=False)
+    expected = read_csv(out)
+    assert "ligament_MCL_N" in got
+    assert_same(got, expected)
+    # Through the file the ligament carries load: the MCL is strained at the nominal pose.
+    assert np.all(got["ligament_MCL_N"] > 0)
+    with pytest.raises(arthro.ArthroError, match="model"):
+        arthro.simulate(42, examples / "trial.csv", "lc")
