@@ -53,6 +53,22 @@ pub struct PyOsimModel {
 }
 
 impl PyOsimModel {
+    /// `q` as a vector of the model's coordinates, all finite.
+    fn checked(&self, q: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Vec<f64>> {
+        let q = q.as_array().to_vec();
+        let n = self.model.coordinates.len();
+        if q.len() != n {
+            return Err(arthro_error(format!(
+                "q has {} values, the model {n} coordinates",
+                q.len()
+            )));
+        }
+        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
+            return Err(arthro_error(format!("q[{i}] is not finite")));
+        }
+        Ok(q)
+    }
+
     fn coordinate_indices(&self, names: &[String]) -> PyResult<Vec<usize>> {
         names
             .iter()
@@ -131,8 +147,13 @@ impl PyOsimModel {
     }
 
     /// The length of every path at the coordinates ``q`` and, for each coordinate named in
-    /// ``moment_arms``, every path's moment arm about it (``-dL/dq``, exact: from the point
-    /// Jacobians, not finite differences), with OpenSim's wrapping.
+    /// ``moment_arms``, every path's moment arm about it, with OpenSim's wrapping: exact, from
+    /// the point Jacobians, not finite differences. It is OpenSim's moment arm (the generalized
+    /// force of a unit tension along the path, as ``computeMomentArm``; equal to OpenSim 4.6 to
+    /// 5e-10 m on lenhart2015), which is ``-dL/dq`` for a path without wraps; over a wrap
+    /// object it differs from ``-dL/dq`` where OpenSim's wrapped path is not a shortest path
+    /// (lenhart2015 at knee flexion 0.6 rad: up to 1 % for the capsule, patellar tendon and
+    /// gastrocnemius paths). :meth:`active_wraps` tells which paths wrap.
     ///
     /// Parameters
     /// ----------
@@ -153,17 +174,7 @@ impl PyOsimModel {
         q: PyArrayLike1<'py, f64, AllowTypeChange>,
         moment_arms: Vec<String>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyDict>)> {
-        let q = q.as_array().to_vec();
-        let n = self.model.coordinates.len();
-        if q.len() != n {
-            return Err(arthro_error(format!(
-                "q has {} values, the model {n} coordinates",
-                q.len()
-            )));
-        }
-        if let Some(i) = q.iter().position(|x| !x.is_finite()) {
-            return Err(arthro_error(format!("q[{i}] is not finite")));
-        }
+        let q = self.checked(q)?;
         let about = self.coordinate_indices(&moment_arms)?;
         let kin = Kinematics::new(&self.model, &q).map_err(|e| to_py(&e))?;
         let mut lengths = Vec::with_capacity(self.model.paths.len());
@@ -180,6 +191,23 @@ impl PyOsimModel {
             d.set_item(name, a.into_pyarray(py))?;
         }
         Ok((lengths.into_pyarray(py), d))
+    }
+
+    /// How many wrap objects each path wraps over at the coordinates ``q`` (OpenSim's decision,
+    /// as :meth:`paths` applies it), in :attr:`path_names` order.
+    fn active_wraps(&self, q: PyArrayLike1<'_, f64, AllowTypeChange>) -> PyResult<Vec<usize>> {
+        let q = self.checked(q)?;
+        let kin = Kinematics::new(&self.model, &q).map_err(|e| to_py(&e))?;
+        Ok(self
+            .model
+            .paths
+            .iter()
+            .map(|p| {
+                length_and_moment_arms(&kin, p, &[], &OpenSimWrapping)
+                    .0
+                    .active_wraps
+            })
+            .collect())
     }
 
     /// Path lengths and muscle moment arms over a coordinates file, as ``arthro model paths``

@@ -49,8 +49,11 @@ def test_path_tables_equal_the_cli(cli, model, tmp_path):
             np.testing.assert_allclose(got_t[name], v, rtol=1e-9, atol=1e-12, err_msg=name)
 
 
-def test_moment_arms_are_minus_the_length_derivative(model):
+def test_moment_arms_are_minus_the_length_derivative_where_no_path_wraps(model):
     # Independent of the exact moment-arm code: central differences of the lengths (m per rad).
+    # Over a wrap object the moment arm is OpenSim's (unit-tension generalized force), which
+    # is -dL/dq only for a shortest wrapped path: those paths are left out (they are checked
+    # against OpenSim 4.6 itself in crates/musculo/tests/opensim_reference.rs).
     q = model.default_coordinates()
     k = model.coordinate_names.index("knee_flex_r")
     q[k] = 0.6
@@ -60,12 +63,13 @@ def test_moment_arms_are_minus_the_length_derivative(model):
     qp[k] += h
     qm[k] -= h
     fd = -(model.paths(qp)[0] - model.paths(qm)[0]) / (2 * h)
-    np.testing.assert_allclose(arms["knee_flex_r"], fd, atol=1e-7)
+    wraps = [max(w) for w in zip(*(model.active_wraps(x) for x in (q, qp, qm)))]
+    straight = np.array([w == 0 for w in wraps])
+    assert straight.sum() > 50, straight.sum()
+    np.testing.assert_allclose(arms["knee_flex_r"][straight], fd[straight], atol=1e-8)
     assert np.all(lengths > 0)
-    # a knee extensor shortens with flexion's opposite: rectus femoris has a moment arm
-    # about knee flexion of the extensors' sign (negative: flexion lengthens it)
-    rf = model.path_names.index("recfem_r")
-    assert arms["knee_flex_r"][rf] < -0.01
+    # the patellar tendon pulls the tibia into extension: a negative moment arm about flexion
+    assert arms["knee_flex_r"][model.path_names.index("PT1")] < -0.01
 
 
 def test_inverse_dynamics_equals_the_cli(cli, model, tmp_path):
