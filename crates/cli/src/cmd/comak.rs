@@ -6,8 +6,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use arthro_data::{StorageHeader, Trial, write_storage};
-use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
+use arthro_musculo::comak::{
+    ComakInputs, ComakOptions, ComakProblem, FrameSolution, GeneralizedForces,
+};
 use arthro_musculo::comak_settings::ComakSettings;
+use arthro_musculo::model::MotionType;
 use arthro_musculo::motion::sto_header;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -192,6 +195,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
     }
     write(&dir, &prefix, "kinematics", &settings, &kin)?;
+
+    // Generalized forces by force group, per coordinate, beside the requirement of inertia,
+    // gravity and the external loads (`<coordinate path>/<group>`, N or N*m).
+    let gf = frames
+        .iter()
+        .map(|f| problem.generalized_forces(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut gforce = Trial::new(time.clone())?;
+    for (c, coord) in model.coordinates.iter().enumerate() {
+        let unit = match coord.motion_type {
+            MotionType::Translational => "N",
+            _ => "N*m",
+        };
+        let groups: [(&str, fn(&GeneralizedForces) -> &[f64]); 7] = [
+            ("muscles", |g| &g.muscles),
+            ("ligaments", |g| &g.ligaments),
+            ("contact", |g| &g.contact),
+            ("springs", |g| &g.springs),
+            ("reserves", |g| &g.reserves),
+            ("damping", |g| &g.damping),
+            ("inverse_dynamics", |g| &g.inverse_dynamics),
+        ];
+        for (name, get) in groups {
+            gforce.push_channel(
+                format!("{}/{name}", coord.path),
+                unit,
+                gf.iter().map(|g| get(g)[c]).collect(),
+            )?;
+        }
+        gforce.push_channel(
+            format!("{}/residual", coord.path),
+            unit,
+            gf.iter().map(|g| g.residual()[c]).collect(),
+        )?;
+    }
+    write(&dir, &prefix, "generalized_forces", &settings, &gforce)?;
 
     // Convergence.
     let mut conv = Trial::new(time.clone())?;

@@ -58,6 +58,7 @@
 //! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
 
 pub mod eval;
+mod generalized;
 mod qp;
 
 use std::path::Path;
@@ -77,6 +78,7 @@ use crate::model::{Model, MotionType};
 use crate::motion::CoordinateTrajectory;
 pub use eval::Reserve;
 use eval::{Evaluator, FrameState, LigamentTerm};
+pub use generalized::GeneralizedForces;
 use qp::Bound;
 
 /// COMAK's muscle specific tension for the volumes, Pa.
