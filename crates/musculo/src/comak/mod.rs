@@ -1114,8 +1114,10 @@ pub(crate) fn kkt_residual(
 ) -> (f64, usize) {
     let n = grad.len();
     let m = jac.nrows();
-    let at_lo = |i: usize| x[i] - lo[i] <= 1e-10 * (1.0 + lo[i].abs());
-    let at_hi = |i: usize| hi[i] - x[i] <= 1e-10 * (1.0 + hi[i].abs());
+    // An infinite bound is never active (`x - (-inf) <= inf` would hold in IEEE arithmetic and
+    // take the unbounded reserves out of the check).
+    let at_lo = |i: usize| lo[i].is_finite() && x[i] - lo[i] <= 1e-10 * (1.0 + lo[i].abs());
+    let at_hi = |i: usize| hi[i].is_finite() && hi[i] - x[i] <= 1e-10 * (1.0 + hi[i].abs());
     let free: Vec<usize> = (0..n).filter(|&i| !at_lo(i) && !at_hi(i)).collect();
     let mut a = faer::Mat::<f64>::zeros(m, m);
     let mut b = faer::Mat::<f64>::zeros(m, 1);
