@@ -197,8 +197,8 @@ fn current_generalized_forces_agree_with_opensim_at_the_reference_state() {
                     r.coordinate
                 );
             }
-            let imbalance = v["muscles_osim"] + g.contact[c] + g.reserves[c] + g.damping[c]
-                - v["tau_osim"];
+            let imbalance =
+                v["muscles_osim"] + g.contact[c] + g.reserves[c] + g.damping[c] - v["tau_osim"];
             worst_imbalance = worst_imbalance.max(imbalance.abs());
             assert!(
                 imbalance.abs() <= IMBALANCE,
