@@ -15,6 +15,9 @@ use arthro_musculo::motion::sto_header;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
 
+/// One force group's generalized forces in a frame's [`GeneralizedForces`].
+type GroupOf = fn(&GeneralizedForces) -> &[f64];
+
 /// Arguments of `arthro comak`.
 #[derive(Parser, Debug)]
 pub struct Args {
@@ -208,7 +211,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
             MotionType::Translational => "N",
             _ => "N*m",
         };
-        let groups: [(&str, fn(&GeneralizedForces) -> &[f64]); 7] = [
+        let groups: [(&str, GroupOf); 7] = [
             ("muscles", |g| &g.muscles),
             ("ligaments", |g| &g.ligaments),
             ("contact", |g| &g.contact),

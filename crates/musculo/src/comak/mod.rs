@@ -56,6 +56,15 @@
 //! contact, so the gradient of the reduced cost in the secondary coordinates jumps by about one
 //! triangle's stiffness there, and a stationary point in the smooth sense need not exist.
 //! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
+//!
+//! # The balance of a solved frame
+//! [`ComakProblem::generalized_forces`] gives a frame's generalized forces by force group
+//! (muscles, ligaments, contact, springs, reserves, COMAK's damping) on every model coordinate
+//! beside what inertia, gravity and the external loads require, computed apart from the
+//! solver's residual code; `arthro comak` writes them as `<prefix>_generalized_forces.sto`.
+//! OpenSim 4.6 re-checks that balance at the walking example's solution, and scipy's SLSQP the
+//! solver's optimum on a planar knee (the crate's README, "Checked against OpenSim 4.6" and the
+//! COMAK section).
 
 pub mod eval;
 mod generalized;
