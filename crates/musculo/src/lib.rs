@@ -41,6 +41,7 @@ pub mod external_loads;
 pub mod function;
 pub mod inverse_dynamics;
 pub mod model;
+pub mod muscle_curves;
 pub mod osim;
 
 pub use error::{MusculoError, Result};

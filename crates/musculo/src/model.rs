@@ -194,6 +194,11 @@ pub struct Muscle {
     pub tendon_slack_length: f64,
     /// Pennation angle at optimal fibre length, rad.
     pub pennation_angle_at_optimal: f64,
+    /// The `ActiveForceLengthCurve` (Millard 2012; OpenSim's defaults when absent).
+    pub active_force_length: crate::muscle_curves::ActiveForceLengthCurve,
+    /// The `FiberForceLengthCurve`, the passive force (Millard 2012; OpenSim's defaults when
+    /// absent).
+    pub fiber_force_length: crate::muscle_curves::FiberForceLengthCurve,
     /// Whether the force is applied.
     pub applies_force: bool,
     /// Index into [`Model::paths`].

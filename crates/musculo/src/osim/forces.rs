@@ -11,6 +11,7 @@ use crate::model::{
     ArticularContact, ContactMesh, CoordinateActuator, GeometryPath, Ligament, Muscle, MuscleModel,
     PathPoint, PathPointKind, PathWrap, Quadrant, SpringGeneralizedForce, WrapObject, WrapShape,
 };
+use crate::muscle_curves::{ActiveForceLengthCurve, FiberForceLengthCurve};
 
 impl<'c, 'a, 'i> Builder<'c, 'a, 'i> {
     pub(super) fn wrap_object_set(&mut self, set: Node<'a, 'i>, frame: usize) -> Result<()> {
@@ -199,6 +200,8 @@ impl<'c, 'a, 'i> Builder<'c, 'a, 'i> {
             "optimal_fiber_length",
             "tendon_slack_length",
             "pennation_angle_at_optimal",
+            "ActiveForceLengthCurve",
+            "FiberForceLengthCurve",
         ];
         self.ctx.check_children(f, tag, &known);
         let prop = |b: &Self, t: &str, dflt: f64| -> Result<f64> {
@@ -222,11 +225,92 @@ impl<'c, 'a, 'i> Builder<'c, 'a, 'i> {
             optimal_fiber_length: prop(self, "optimal_fiber_length", 0.1)?,
             tendon_slack_length: prop(self, "tendon_slack_length", 0.2)?,
             pennation_angle_at_optimal: prop(self, "pennation_angle_at_optimal", 0.0)?,
+            active_force_length: self.active_force_length(f)?,
+            fiber_force_length: self.fiber_force_length(f)?,
             applies_force: self.ctx.bool_or(f, "appliesForce", true)?,
             path,
         };
         self.model.muscles.push(muscle);
         Ok(())
+    }
+
+    /// A muscle's `ActiveForceLengthCurve` (OpenSim's defaults for what it leaves out).
+    fn active_force_length(&mut self, f: Node<'a, 'i>) -> Result<ActiveForceLengthCurve> {
+        let d = ActiveForceLengthCurve::default();
+        let Some(c) = child(f, "ActiveForceLengthCurve") else {
+            return Ok(d);
+        };
+        self.ctx.check_children(
+            c,
+            "ActiveForceLengthCurve",
+            &[
+                "min_norm_active_fiber_length",
+                "transition_norm_fiber_length",
+                "max_norm_active_fiber_length",
+                "shallow_ascending_slope",
+                "minimum_value",
+            ],
+        );
+        Ok(ActiveForceLengthCurve {
+            min_norm_active_fiber_length: self.ctx.f64_or(
+                c,
+                "min_norm_active_fiber_length",
+                d.min_norm_active_fiber_length,
+            )?,
+            transition_norm_fiber_length: self.ctx.f64_or(
+                c,
+                "transition_norm_fiber_length",
+                d.transition_norm_fiber_length,
+            )?,
+            max_norm_active_fiber_length: self.ctx.f64_or(
+                c,
+                "max_norm_active_fiber_length",
+                d.max_norm_active_fiber_length,
+            )?,
+            shallow_ascending_slope: self.ctx.f64_or(
+                c,
+                "shallow_ascending_slope",
+                d.shallow_ascending_slope,
+            )?,
+            minimum_value: self.ctx.f64_or(c, "minimum_value", d.minimum_value)?,
+        })
+    }
+
+    /// A muscle's `FiberForceLengthCurve` (OpenSim's defaults for what it leaves out).
+    fn fiber_force_length(&mut self, f: Node<'a, 'i>) -> Result<FiberForceLengthCurve> {
+        let d = FiberForceLengthCurve::default();
+        let Some(c) = child(f, "FiberForceLengthCurve") else {
+            return Ok(d);
+        };
+        self.ctx.check_children(
+            c,
+            "FiberForceLengthCurve",
+            &[
+                "strain_at_zero_force",
+                "strain_at_one_norm_force",
+                "stiffness_at_low_force",
+                "stiffness_at_one_norm_force",
+                "curviness",
+            ],
+        );
+        let optional = |b: &Self, t: &str| -> Result<Option<f64>> {
+            child(c, t).map(|_| b.ctx.f64_req(c, t)).transpose()
+        };
+        Ok(FiberForceLengthCurve {
+            strain_at_zero_force: self.ctx.f64_or(
+                c,
+                "strain_at_zero_force",
+                d.strain_at_zero_force,
+            )?,
+            strain_at_one_norm_force: self.ctx.f64_or(
+                c,
+                "strain_at_one_norm_force",
+                d.strain_at_one_norm_force,
+            )?,
+            stiffness_at_low_force: optional(self, "stiffness_at_low_force")?,
+            stiffness_at_one_norm_force: optional(self, "stiffness_at_one_norm_force")?,
+            curviness: optional(self, "curviness")?,
+        })
     }
 
     fn ligament(&mut self, f: Node<'a, 'i>) -> Result<()> {
