@@ -36,6 +36,12 @@ the Lagrangian's gradient (`sensitivity`: the 2-norm of Z (Z^T W Z)^-1 Z^T, W th
 Hessian, Z the null space of the constraints and active bounds), written to
 `reference/comak_planar_slsqp.csv`.
 
+The same with arthro's physiological-muscle option (`ComakOptions::physiological_muscles`):
+the muscle force `F_max (a f_L + f_PE)` at the rigid-tendon fibre length (no pennation here),
+f_L and f_PE OpenSim 4.6's own default `ActiveForceLengthCurve` and `FiberForceLengthCurve`
+(`calcValue`), at PHYSIOLOGICAL_DEG, to `reference/comak_planar_slsqp_physiological.csv`
+(its last column 0: the closed form's curves are OpenSim's own).
+
 Run: python3 crates/musculo/scripts/comak_planar_slsqp.py
 """
 
@@ -58,6 +64,11 @@ MUSCLES = [
     ("rectus", (0.03, 0.20), (0.05, -0.05), 1200.0, 0.11),
     ("hamstring", (-0.04, 0.25), (-0.03, -0.06), 2000.0, 0.10),
 ]
+# Tendon slack lengths (m): unused by COMAK's own muscle (a F_max); with the physiological muscle
+# they put every fibre near its optimal length at 55 deg.
+TENDON_SLACK = [0.211, 0.082, 0.217]
+# The physiological variant's angles (the fibres between 0.6 and 1.35 optimal lengths).
+PHYSIOLOGICAL_DEG = [35.0, 55.0, 75.0]
 # (coordinate, stiffness (N/m), rest value (m))
 SPRINGS = [("knee_tx", 2.0e4, 0.0), ("knee_ty", 1.0e5, 0.0)]
 RESERVE_FORCE = 1.0
@@ -97,8 +108,8 @@ def build_model(path):
         else:
             c.setRangeMin(-0.1)
             c.setRangeMax(0.1)
-    for name, origin, insertion, fmax, lopt in MUSCLES:
-        mus = osim.Millard2012EquilibriumMuscle(name, fmax, lopt, 0.2, 0.0)
+    for (name, origin, insertion, fmax, lopt), slack in zip(MUSCLES, TENDON_SLACK):
+        mus = osim.Millard2012EquilibriumMuscle(name, fmax, lopt, slack, 0.0)
         mus.addNewPathPoint(name + "_origin", m.getGround(), osim.Vec3(origin[0], origin[1], 0))
         mus.addNewPathPoint(name + "_insertion", tibia, osim.Vec3(insertion[0], insertion[1], 0))
         m.addForce(mus)
@@ -170,7 +181,22 @@ def check_against_opensim(path, flex, tx, ty):
     return worst
 
 
-def solve(flex):
+def fibers(flex, tx, ty):
+    """The physiological muscle (rigid tendon, no pennation, static fibre), with OpenSim 4.6's
+    own default curves: per muscle the tendon force per unit activation, F_max f_L(l), and the
+    passive force F_max f_PE(l), l = max(L - l_ts, l_min) / l_opt, l_min = 0.4441 l_opt."""
+    r, _ = rot(flex)
+    afl, ffl = osim.ActiveForceLengthCurve(), osim.FiberForceLengthCurve()
+    active, passive = [], []
+    for (_, o, p, fmax, lopt), slack in zip(MUSCLES, TENDON_SLACK):
+        length = np.linalg.norm(np.array(o) - (r @ np.array(p) + np.array([tx, ty])))
+        x = max(length - slack, afl.getMinActiveFiberLength() * lopt) / lopt
+        active.append(fmax * afl.calcValue(x))
+        passive.append(fmax * ffl.calcValue(x))
+    return np.array(active), np.array(passive)
+
+
+def solve(flex, physiological=False):
     fmax = np.array([mu[3] for mu in MUSCLES])
     vol = np.array([mu[3] * mu[4] / SPECIFIC_TENSION for mu in MUSCLES])
     w = 1e6 * vol / vol.max()
@@ -192,14 +218,19 @@ def solve(flex):
     def residual(x):
         a, u, s = x[:nm], x[nm:nm + 3], x[nm + 3:] * 1e-3
         arms, tau = mechanics(flex, s[0], s[1])
-        r = (a * fmax) @ arms + u * RESERVE_FORCE - tau
+        if physiological:
+            act, pas = fibers(flex, s[0], s[1])
+            r = (a * act + pas) @ arms + u * RESERVE_FORCE - tau
+        else:
+            r = (a * fmax) @ arms + u * RESERVE_FORCE - tau
         r[1:] += -k * (s - rest)
         return r
 
     def jac(x):
         j = np.zeros((3, len(x)))
         arms, _ = mechanics(flex, x[nm + 3] * 1e-3, x[nm + 4] * 1e-3)
-        j[:, :nm] = (arms * fmax[:, None]).T
+        force = fibers(flex, x[nm + 3] * 1e-3, x[nm + 4] * 1e-3)[0] if physiological else fmax
+        j[:, :nm] = (arms * force[:, None]).T
         j[:, nm:nm + 3] = np.eye(3) * RESERVE_FORCE
         for i in (nm + 3, nm + 4):
             h = 1e-5  # mm
@@ -265,7 +296,19 @@ def main():
                                                 np.array2string(x[3:6], precision=3, suppress_small=False),
                                                 x[6], x[7], f, kkt, cons, nit, sens, worst))
         rows.append([deg] + list(x[:3]) + list(x[3:6]) + [x[6] * 1e-3, x[7] * 1e-3, f, kkt, cons, sens, worst])
-    with open(os.path.join(OUT, "comak_planar_slsqp.csv"), "w", newline="") as fh:
+    write(rows, "comak_planar_slsqp.csv")
+    rows = []
+    for deg in PHYSIOLOGICAL_DEG:
+        x, f, kkt, cons, nit, sens = solve(math.radians(deg), physiological=True)
+        print("physiological, flex %5.1f deg: a %s u %s cost %.10g kkt %.1e |R| %.1e (%d it), sensitivity %.2e"
+              % (deg, np.array2string(x[:3], precision=6), np.array2string(x[3:6], precision=3), f, kkt, cons,
+                 nit, sens))
+        rows.append([deg] + list(x[:3]) + list(x[3:6]) + [x[6] * 1e-3, x[7] * 1e-3, f, kkt, cons, sens, 0.0])
+    write(rows, "comak_planar_slsqp_physiological.csv")
+
+
+def write(rows, name):
+    with open(os.path.join(OUT, name), "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(["flexion_deg", "a_vasti", "a_rectus", "a_hamstring", "u_knee_flex", "u_knee_tx", "u_knee_ty",
                     "knee_tx_m", "knee_ty_m", "objective", "kkt_residual", "constraint_residual_max", "sensitivity",

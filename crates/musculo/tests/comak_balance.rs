@@ -139,6 +139,7 @@ fn current_generalized_forces_agree_with_opensim_at_the_reference_state() {
                     reserve_max: 0.0,
                     unsettled_subproblems: 0,
                     activations: vec![f64::NAN; muscles.len()],
+                    muscle_forces: Vec::new(),
                     reserve_controls: vec![f64::NAN; reserves.len()],
                     q: vec![f64::NAN; nc],
                     qd: vec![f64::NAN; nc],

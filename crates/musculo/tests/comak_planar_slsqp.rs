@@ -21,7 +21,7 @@
 //! twice for the second-order terms; the objective within the first-order change
 //! `sum_i |g_i| tol + 1/2 sum_i H_ii tol^2`.
 
-use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem};
+use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
 use arthro_musculo::comak_settings::ComakSettings;
 use std::path::PathBuf;
 
@@ -64,7 +64,35 @@ fn settings_xml(model: &str) -> String {
 
 #[test]
 fn planar_knee_matches_scipy_slsqp() {
-    let text = std::fs::read_to_string(reference("comak_planar_slsqp.csv")).unwrap();
+    let frames = compare("comak_planar_slsqp.csv", false);
+    // The hamstring at its lower bound at the small angles, active at the large ones.
+    for (deg, f) in frames {
+        if deg < 40.0 {
+            assert_eq!(f.activations[2], 0.0, "{deg} deg");
+        } else {
+            assert!(f.activations[2] > 1e-3, "{deg} deg");
+        }
+    }
+}
+
+/// The physiological muscle (`ComakOptions::physiological_muscles`) against the script's
+/// closed form with OpenSim 4.6's own curves (`calcValue`), at 35, 55 and 75 deg: at 35 deg the
+/// vasti's passive force is large, both anterior muscles sit at their zero bound and the
+/// hamstring and the flexion reserve hold the knee.
+#[test]
+fn planar_knee_with_physiological_muscles_matches_scipy_slsqp() {
+    let frames = compare("comak_planar_slsqp_physiological.csv", true);
+    let (_, f35) = &frames[0];
+    assert_eq!(f35.activations[0], 0.0);
+    assert!(f35.activations[2] > 0.4);
+    // The reported tendon force includes the passive force.
+    assert!(f35.muscle_forces[0] > 100.0, "{:?}", f35.muscle_forces);
+}
+
+/// Runs arthro's COMAK on the planar knee at every angle of the reference `name` and compares
+/// (the tolerances of the module documentation); returns each angle's last frame.
+fn compare(name: &str, physiological: bool) -> Vec<(f64, FrameSolution)> {
+    let text = std::fs::read_to_string(reference(name)).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -72,8 +100,10 @@ fn planar_knee_matches_scipy_slsqp() {
         .filter(|l| !l.trim().is_empty())
         .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
         .collect();
-    assert_eq!(rows.len(), 5);
-    let dir = std::env::temp_dir().join(format!("arthro-comak-planar-{}", std::process::id()));
+    let dir = std::env::temp_dir().join(format!(
+        "arthro-comak-planar-{}-{physiological}",
+        std::process::id()
+    ));
     std::fs::create_dir_all(&dir).unwrap();
     let model = reference("comak_planar_knee.osim");
     std::fs::write(
@@ -85,6 +115,7 @@ fn planar_knee_matches_scipy_slsqp() {
     let h_a: Vec<f64> = MUSCLES.iter().map(|m| 2e6 * m.0 * m.1 / vmax).collect();
     let h_u = 2000.0; // reserves: optimal force 1
     let mut worst = [0.0f64; 4];
+    let mut out = Vec::new();
     for row in &rows {
         let deg = row[col("flexion_deg")];
         let mut mot = String::from(
@@ -100,6 +131,7 @@ fn planar_knee_matches_scipy_slsqp() {
         let mut options = ComakOptions::from_settings(&settings);
         options.optimality_tolerance = ARTHRO_KKT;
         options.force_tolerance = 1e-9;
+        options.physiological_muscles = physiological;
         let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
         assert_eq!(problem.muscle_names(), ["vasti", "rectus", "hamstring"]);
         let reserves = problem.reserve_names();
@@ -183,17 +215,14 @@ fn planar_knee_matches_scipy_slsqp() {
                 row[col("objective")]
             );
         }
-        // The hamstring at its lower bound at the small angles, active at the large ones.
-        if deg < 40.0 {
-            assert!(frames.iter().all(|f| f.activations[2] == 0.0));
-        } else {
-            assert!(frames.iter().all(|f| f.activations[2] > 1e-3));
-        }
+        out.push((deg, frames.last().unwrap().clone()));
     }
     std::fs::remove_dir_all(&dir).ok();
+    println!("{name}: {} angles", rows.len());
     println!(
         "largest differences from SLSQP: activation {:.1e}, reserve control {:.1e}, \
          translation {:.1e} m, objective {:.1e} relative",
         worst[0], worst[1], worst[2], worst[3]
     );
+    out
 }

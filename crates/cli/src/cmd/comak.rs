@@ -39,6 +39,11 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// Physiological muscles: Millard's active force-length and passive force at the
+    /// rigid-tendon fibre length instead of COMAK's `a F_max` (see arthro-musculo's
+    /// `ComakOptions::physiological_muscles`).
+    #[arg(long)]
+    pub physiological_muscles: bool,
 }
 
 /// The header of every output: arthro's version, the commit when the build knew it, the
@@ -100,6 +105,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.max_iterations {
         options.max_iterations = n.max(1);
     }
+    options.physiological_muscles = args.physiological_muscles;
     let mut problem = ComakProblem::new(&inputs, &settings, options)?;
     let n = problem.times().len();
     let bar = if args.no_progress {
@@ -141,12 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Activations and forces, OpenSim-JAM's `/forceset/<name>` columns.
     let mut act = Trial::new(time.clone())?;
     let mut force = Trial::new(time.clone())?;
-    for (m, (name, fmax)) in problem
-        .muscle_names()
-        .iter()
-        .zip(problem.muscle_forces())
-        .enumerate()
-    {
+    for (m, name) in problem.muscle_names().iter().enumerate() {
         let col = format!("/forceset/{name}");
         act.push_channel(
             col.clone(),
@@ -156,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force.push_channel(
             col,
             "N",
-            frames.iter().map(|f| f.activations[m] * fmax).collect(),
+            frames.iter().map(|f| f.muscle_forces[m]).collect(),
         )?;
     }
     for (r, res) in problem.reserves().iter().enumerate() {

@@ -7,7 +7,8 @@
 //!        + Q_damp,c - tau_c`
 //!
 //! with `r_mc` the moment arm of muscle `m` about `c` (exact, from the path code), `F_m` its
-//! maximum isometric force, `F_r` a reserve's optimal force, `tau` the generalized force that
+//! maximum isometric force (with `ComakOptions::physiological_muscles`, `F_m f_L cos(alpha)`
+//! at the rigid-tendon fibre length, and the passive `F_m f_PE cos(alpha) r_mc` added), `F_r` a reserve's optimal force, `tau` the generalized force that
 //! inertia, gravity and the external loads require ([`crate::inverse_dynamics`]) at the
 //! measured primary and prescribed accelerations and zero secondary acceleration, and
 //! `Q_damp,c = -c_damp (q_c - q_c,prev) / dt` COMAK's damping on the secondary coordinates.
@@ -29,6 +30,7 @@ use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::generalized_forces;
 use crate::kinematics::Kinematics;
 use crate::model::Model;
+use crate::muscle_curves::RigidTendonFiber;
 use crate::path::{OpenSimWrapping, length_and_moment_arms};
 use arthro_contact::cartilage::CartilageCache;
 use arthro_scenarios::BlankevoortLaw;
@@ -72,6 +74,9 @@ pub(crate) struct Evaluator<'m> {
     /// Muscles (indices into `model.muscles`) and their maximum isometric forces.
     pub muscles: Vec<usize>,
     pub muscle_force: Vec<f64>,
+    /// Millard's active force-length and passive force at the rigid-tendon fibre length
+    /// (`ComakOptions::physiological_muscles`); otherwise `a F_max`.
+    pub physiological_muscles: bool,
     pub reserves: Vec<Reserve>,
     pub ligaments: Vec<LigamentTerm>,
     /// Per model path: the coordinates that can change its length.
@@ -103,8 +108,14 @@ pub(crate) struct FrameState {
 pub(crate) struct Geometry {
     /// `R` without the muscle and reserve terms (N or N m per constrained coordinate).
     pub base: Vec<f64>,
-    /// `F_m r_mc`: constrained rows x muscles.
+    /// `F_m r_mc`: constrained rows x muscles (`F_m f_L cos(alpha)` with physiological
+    /// muscles).
     pub muscle_arms: DMatrix<f64>,
+    /// Per muscle, the tendon force per unit activation and the passive tendon force (N).
+    pub muscle_active_force: Vec<f64>,
+    pub muscle_passive_force: Vec<f64>,
+    /// The muscles' passive generalized forces, per constrained row (also in `base`).
+    pub muscle_passive: Vec<f64>,
     /// Ligament moment arms, constrained rows x ligaments.
     pub ligament_arms: DMatrix<f64>,
     /// Ligament tensions (N).
@@ -172,11 +183,25 @@ impl Evaluator<'_> {
             }
             (eval.length, rows, speed)
         };
-        let mut muscle_arms = DMatrix::zeros(m, self.muscles.len());
+        let nm = self.muscles.len();
+        let mut muscle_arms = DMatrix::zeros(m, nm);
+        let (mut muscle_active_force, mut muscle_passive_force) = (vec![0.0; nm], vec![0.0; nm]);
+        let mut muscle_passive = vec![0.0; m];
         for (k, &mi) in self.muscles.iter().enumerate() {
-            let (_, rows, _) = arms_of(self.model.muscles[mi].path);
+            let (length, rows, _) = arms_of(self.model.muscles[mi].path);
+            let (active, passive) = if self.physiological_muscles {
+                let f = RigidTendonFiber::new(&self.model.muscles[mi], length);
+                let along = self.muscle_force[k] * f.cos_pennation;
+                (along * f.active_multiplier, along * f.passive_multiplier)
+            } else {
+                (self.muscle_force[k], 0.0)
+            };
+            muscle_active_force[k] = active;
+            muscle_passive_force[k] = passive;
             for r in 0..m {
-                muscle_arms[(r, k)] = rows[r] * self.muscle_force[k];
+                muscle_arms[(r, k)] = rows[r] * active;
+                muscle_passive[r] += rows[r] * passive;
+                base[r] += rows[r] * passive;
             }
         }
         let nl = self.ligaments.len();
@@ -220,6 +245,9 @@ impl Evaluator<'_> {
             Geometry {
                 base,
                 muscle_arms,
+                muscle_active_force,
+                muscle_passive_force,
+                muscle_passive,
                 ligament_arms,
                 ligament_force,
                 ligament_slope,
@@ -299,10 +327,12 @@ impl Evaluator<'_> {
             for r in 0..m {
                 // Inertia, gravity and loads (central differences).
                 let mut v = -(gp.tau[r] - gm.tau[r]) / (2.0 * h);
-                // Muscles: a F dr/ds.
+                // Muscles: a d(F r)/ds, and the passive forces' d(F_p r)/ds (both central
+                // differences of exact moment arms times the curves).
                 for (mi, &am) in a.iter().enumerate() {
                     v += am * (gp.muscle_arms[(r, mi)] - gm.muscle_arms[(r, mi)]) / (2.0 * h);
                 }
+                v += (gp.muscle_passive[r] - gm.muscle_passive[r]) / (2.0 * h);
                 // Ligaments: F dr/ds + r dF/ds, dF/ds = F'(strain) dL/ds / L0 (+ rate term).
                 for (li, lig) in self.ligaments.iter().enumerate() {
                     let f = g.ligament_force[li];

@@ -13,6 +13,7 @@ use super::{ComakProblem, FrameSolution};
 use crate::error::{MusculoError, Result};
 use crate::inverse_dynamics::generalized_forces;
 use crate::kinematics::Kinematics;
+use crate::muscle_curves::RigidTendonFiber;
 use crate::path::{OpenSimWrapping, length_and_moment_arms};
 
 /// One frame's generalized forces by force group, per model coordinate (in the model's
@@ -27,7 +28,8 @@ use crate::path::{OpenSimWrapping, length_and_moment_arms};
 pub struct GeneralizedForces {
     /// Time, s.
     pub time: f64,
-    /// Muscles: `sum_m a_m F_max,m r_mc` (moment arms `-dL/dq` of each muscle's path).
+    /// Muscles: `sum_m F_m r_mc` (moment arms `-dL/dq` of each muscle's path), `F_m = a_m F_max`
+    /// or, with physiological muscles, the tendon force `F_max (a f_L + f_PE) cos(alpha)`.
     pub muscles: Vec<f64>,
     /// `Blankevoort1991Ligament`s: tension (with its damping at the path's lengthening speed)
     /// times moment arm.
@@ -113,8 +115,13 @@ impl ComakProblem<'_> {
         let mut muscles = vec![0.0; nc];
         for (k, &m) in ev.muscles.iter().enumerate() {
             let p = model.muscles[m].path;
-            let (_, arms, _) = path(p);
-            let force = sol.activations[k] * ev.muscle_force[k];
+            let (length, arms, _) = path(p);
+            let force = if ev.physiological_muscles {
+                RigidTendonFiber::new(&model.muscles[m], length)
+                    .tendon_force(ev.muscle_force[k], sol.activations[k])
+            } else {
+                sol.activations[k] * ev.muscle_force[k]
+            };
             for (a, &c) in arms.iter().zip(&ev.path_coords[p]) {
                 muscles[c] += force * a;
             }

@@ -108,6 +108,14 @@ pub struct ComakOptions {
     pub optimality_tolerance: f64,
     /// Largest Newton iterations of the settle step (default 200).
     pub settle_iterations: u32,
+    /// The physiological muscle (default false: COMAK's `a F_max`): the tendon force
+    /// `F_max (a f_L + f_PE) cos(alpha)` of a Millard 2012 muscle with a rigid tendon and a
+    /// static fibre (force-velocity multiplier 1, no fibre damping), `f_L` and `f_PE` the
+    /// muscle's active and passive force-length curves as OpenSim 4.6 defines them at the
+    /// fibre length the path length gives ([`crate::muscle_curves::RigidTendonFiber`]).
+    /// Applied to every muscle, `Thelen2003Muscle`s included (with Millard's curves: a
+    /// Thelen muscle's own curves are not read). The cost is unchanged.
+    pub physiological_muscles: bool,
 }
 
 impl ComakOptions {
@@ -118,6 +126,7 @@ impl ComakOptions {
             force_tolerance: 1e-3,
             optimality_tolerance: 1e-3,
             settle_iterations: 200,
+            physiological_muscles: false,
         }
     }
 }
@@ -358,6 +367,9 @@ pub struct FrameSolution {
     pub unsettled_subproblems: u32,
     /// Muscle activations (in [`ComakProblem::muscle_names`] order).
     pub activations: Vec<f64>,
+    /// Muscle (tendon) forces, N: `a F_max`, or with physiological muscles
+    /// `F_max (a f_L + f_PE) cos(alpha)`.
+    pub muscle_forces: Vec<f64>,
     /// Reserve controls (in [`ComakProblem::reserve_names`] order).
     pub reserve_controls: Vec<f64>,
     /// All coordinates: value, speed, acceleration (radians, metres, per s, per s^2).
@@ -664,6 +676,7 @@ impl<'m> ComakProblem<'m> {
             secondary,
             muscles,
             muscle_force,
+            physiological_muscles: options.physiological_muscles,
             reserves,
             ligaments,
             path_coords,
@@ -1061,6 +1074,12 @@ impl<'m> ComakProblem<'m> {
             secondary_residual_max: sec,
             reserve_max,
             unsettled_subproblems,
+            muscle_forces: x
+                .a
+                .iter()
+                .zip(g.muscle_active_force.iter().zip(&g.muscle_passive_force))
+                .map(|(a, (f, p))| if *p == 0.0 { a * f } else { a * f + p })
+                .collect(),
             activations: x.a.clone(),
             reserve_controls: x.u.clone(),
             q,
