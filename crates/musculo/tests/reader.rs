@@ -58,16 +58,29 @@ fn lenhart2015_reads_as_its_readme_describes() {
     assert_eq!(m.springs.len(), 12);
     // Display meshes (.vtp) are not shipped: listed as warnings, not errors.
     assert!(m.warnings.iter().any(|w| w.message.contains("pelvis.vtp")));
-    // Markers and muscle curves are listed as not understood, with a count.
+    // Markers and the muscle curves arthro does not use are listed as not understood, with a
+    // count; the force-length curves are read (lenhart2015's active curve: minimum value 0).
     let markers = m
         .not_understood
         .iter()
         .find(|n| n.element == "Marker")
         .unwrap();
     assert_eq!(markers.count, 39);
-    assert!(m.not_understood.iter().any(|n| n.element
-        == "Millard2012EquilibriumMuscle/ActiveForceLengthCurve"
-        && n.count == 44));
+    assert!(
+        m.not_understood.iter().any(|n| n.element
+            == "Millard2012EquilibriumMuscle/ForceVelocityCurve"
+            && n.count == 44)
+    );
+    assert!(
+        !m.not_understood
+            .iter()
+            .any(|n| n.element.ends_with("ForceLengthCurve") && !n.element.contains("Tendon"))
+    );
+    assert!(
+        m.muscles
+            .iter()
+            .all(|mu| mu.active_force_length.minimum_value == 0.0)
+    );
 }
 
 const HEAD: &str = "<OpenSimDocument Version=\"40000\"><Model name=\"m\">\n";
