@@ -8,8 +8,9 @@
 //!
 //! with `r_mc` the moment arm of muscle `m` about `c` (exact, from the path code), `F_m` its
 //! maximum isometric force (with `ComakOptions::physiological_muscles`, `F_m f_L cos(alpha)`
-//! at the rigid-tendon fibre length, and the passive `F_m f_PE cos(alpha) r_mc` added), `F_r` a reserve's optimal force, `tau` the generalized force that
-//! inertia, gravity and the external loads require ([`crate::inverse_dynamics`]) at the
+//! at the rigid-tendon fibre length, and the passive `F_m f_PE cos(alpha) r_mc` added), `F_r`
+//! a reserve's optimal force, `tau` the generalized force that inertia, gravity and the
+//! external loads require ([`crate::inverse_dynamics`]) at the
 //! measured primary and prescribed accelerations and zero secondary acceleration, and
 //! `Q_damp,c = -c_damp (q_c - q_c,prev) / dt` COMAK's damping on the secondary coordinates.
 //! `R = 0` is the model's equation of motion `M q'' + C - G - Q_ext = Q_model`: the primary
