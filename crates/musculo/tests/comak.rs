@@ -178,6 +178,18 @@ fn walking_frames_converge() {
         let r = check.residual(s, &x, &prev_s, 0.01);
         let worst = r.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         assert!(worst <= 1e-3, "t {}: recomputed residual {worst}", s.time);
+        // The generalized forces by group (the `_generalized_forces.sto` columns) add up to the
+        // same residual on the constrained coordinates.
+        let groups = problem.generalized_forces(s).unwrap().residual();
+        for (i, &c) in check.cons.iter().enumerate() {
+            assert!(
+                (groups[c] - r[i]).abs() <= 1e-6,
+                "t {}: coordinate {c}: groups {} vs {}",
+                s.time,
+                groups[c],
+                r[i]
+            );
+        }
         // The solver's secondary Jacobian against central differences of the independent
         // residual, column by column relative to the column's largest entry.
         let js = problem.secondary_jacobian_at(k, &prev_s, s).unwrap();
