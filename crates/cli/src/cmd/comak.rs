@@ -6,11 +6,17 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use arthro_data::{StorageHeader, Trial, write_storage};
-use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
+use arthro_musculo::comak::{
+    ComakInputs, ComakOptions, ComakProblem, FrameSolution, GeneralizedForces,
+};
 use arthro_musculo::comak_settings::ComakSettings;
+use arthro_musculo::model::MotionType;
 use arthro_musculo::motion::sto_header;
 use clap::Parser;
 use indicatif::{ProgressBar, ProgressStyle};
+
+/// One force group's generalized forces in a frame's [`GeneralizedForces`].
+type GroupOf = fn(&GeneralizedForces) -> &[f64];
 
 /// Arguments of `arthro comak`.
 #[derive(Parser, Debug)]
@@ -33,6 +39,11 @@ pub struct Args {
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
+    /// Physiological muscles: Millard's active force-length and passive force at the
+    /// rigid-tendon fibre length instead of COMAK's `a F_max` (see arthro-musculo's
+    /// `ComakOptions::physiological_muscles`).
+    #[arg(long)]
+    pub physiological_muscles: bool,
 }
 
 /// The header of every output: arthro's version, the commit when the build knew it, the
@@ -94,6 +105,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     if let Some(n) = args.max_iterations {
         options.max_iterations = n.max(1);
     }
+    options.physiological_muscles = args.physiological_muscles;
     let mut problem = ComakProblem::new(&inputs, &settings, options)?;
     let n = problem.times().len();
     let bar = if args.no_progress {
@@ -135,12 +147,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     // Activations and forces, OpenSim-JAM's `/forceset/<name>` columns.
     let mut act = Trial::new(time.clone())?;
     let mut force = Trial::new(time.clone())?;
-    for (m, (name, fmax)) in problem
-        .muscle_names()
-        .iter()
-        .zip(problem.muscle_forces())
-        .enumerate()
-    {
+    for (m, name) in problem.muscle_names().iter().enumerate() {
         let col = format!("/forceset/{name}");
         act.push_channel(
             col.clone(),
@@ -150,7 +157,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         force.push_channel(
             col,
             "N",
-            frames.iter().map(|f| f.activations[m] * fmax).collect(),
+            frames.iter().map(|f| f.muscle_forces[m]).collect(),
         )?;
     }
     for (r, res) in problem.reserves().iter().enumerate() {
@@ -192,6 +199,42 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         )?;
     }
     write(&dir, &prefix, "kinematics", &settings, &kin)?;
+
+    // Generalized forces by force group, per coordinate, beside the requirement of inertia,
+    // gravity and the external loads (`<coordinate path>/<group>`, N or N*m).
+    let gf = frames
+        .iter()
+        .map(|f| problem.generalized_forces(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut gforce = Trial::new(time.clone())?;
+    for (c, coord) in model.coordinates.iter().enumerate() {
+        let unit = match coord.motion_type {
+            MotionType::Translational => "N",
+            _ => "N*m",
+        };
+        let groups: [(&str, GroupOf); 7] = [
+            ("muscles", |g| &g.muscles),
+            ("ligaments", |g| &g.ligaments),
+            ("contact", |g| &g.contact),
+            ("springs", |g| &g.springs),
+            ("reserves", |g| &g.reserves),
+            ("damping", |g| &g.damping),
+            ("inverse_dynamics", |g| &g.inverse_dynamics),
+        ];
+        for (name, get) in groups {
+            gforce.push_channel(
+                format!("{}/{name}", coord.path),
+                unit,
+                gf.iter().map(|g| get(g)[c]).collect(),
+            )?;
+        }
+        gforce.push_channel(
+            format!("{}/residual", coord.path),
+            unit,
+            gf.iter().map(|g| g.residual()[c]).collect(),
+        )?;
+    }
+    write(&dir, &prefix, "generalized_forces", &settings, &gforce)?;
 
     // Convergence.
     let mut conv = Trial::new(time.clone())?;

@@ -56,8 +56,18 @@
 //! contact, so the gradient of the reduced cost in the secondary coordinates jumps by about one
 //! triangle's stiffness there, and a stationary point in the smooth sense need not exist.
 //! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
+//!
+//! # The balance of a solved frame
+//! [`ComakProblem::generalized_forces`] gives a frame's generalized forces by force group
+//! (muscles, ligaments, contact, springs, reserves, COMAK's damping) on every model coordinate
+//! beside what inertia, gravity and the external loads require, computed apart from the
+//! solver's residual code; `arthro comak` writes them as `<prefix>_generalized_forces.sto`.
+//! OpenSim 4.6 re-checks that balance at the walking example's solution, and scipy's SLSQP the
+//! solver's optimum on a planar knee (the crate's README, "Checked against OpenSim 4.6" and the
+//! COMAK section).
 
 pub mod eval;
+mod generalized;
 mod qp;
 
 use std::path::Path;
@@ -77,6 +87,7 @@ use crate::model::{Model, MotionType};
 use crate::motion::CoordinateTrajectory;
 pub use eval::Reserve;
 use eval::{Evaluator, FrameState, LigamentTerm};
+pub use generalized::GeneralizedForces;
 use qp::Bound;
 
 /// COMAK's muscle specific tension for the volumes, Pa.
@@ -97,6 +108,14 @@ pub struct ComakOptions {
     pub optimality_tolerance: f64,
     /// Largest Newton iterations of the settle step (default 200).
     pub settle_iterations: u32,
+    /// The physiological muscle (default false: COMAK's `a F_max`): the tendon force
+    /// `F_max (a f_L + f_PE) cos(alpha)` of a Millard 2012 muscle with a rigid tendon and a
+    /// static fibre (force-velocity multiplier 1, no fibre damping), `f_L` and `f_PE` the
+    /// muscle's active and passive force-length curves as OpenSim 4.6 defines them at the
+    /// fibre length the path length gives ([`crate::muscle_curves::RigidTendonFiber`]).
+    /// Applied to every muscle, `Thelen2003Muscle`s included (with Millard's curves: a
+    /// Thelen muscle's own curves are not read). The cost is unchanged.
+    pub physiological_muscles: bool,
 }
 
 impl ComakOptions {
@@ -107,6 +126,7 @@ impl ComakOptions {
             force_tolerance: 1e-3,
             optimality_tolerance: 1e-3,
             settle_iterations: 200,
+            physiological_muscles: false,
         }
     }
 }
@@ -347,6 +367,9 @@ pub struct FrameSolution {
     pub unsettled_subproblems: u32,
     /// Muscle activations (in [`ComakProblem::muscle_names`] order).
     pub activations: Vec<f64>,
+    /// Muscle (tendon) forces, N: `a F_max`, or with physiological muscles
+    /// `F_max (a f_L + f_PE) cos(alpha)`.
+    pub muscle_forces: Vec<f64>,
     /// Reserve controls (in [`ComakProblem::reserve_names`] order).
     pub reserve_controls: Vec<f64>,
     /// All coordinates: value, speed, acceleration (radians, metres, per s, per s^2).
@@ -653,6 +676,7 @@ impl<'m> ComakProblem<'m> {
             secondary,
             muscles,
             muscle_force,
+            physiological_muscles: options.physiological_muscles,
             reserves,
             ligaments,
             path_coords,
@@ -1050,6 +1074,12 @@ impl<'m> ComakProblem<'m> {
             secondary_residual_max: sec,
             reserve_max,
             unsettled_subproblems,
+            muscle_forces: x
+                .a
+                .iter()
+                .zip(g.muscle_active_force.iter().zip(&g.muscle_passive_force))
+                .map(|(a, (f, p))| if *p == 0.0 { a * f } else { a * f + p })
+                .collect(),
             activations: x.a.clone(),
             reserve_controls: x.u.clone(),
             q,
@@ -1112,8 +1142,10 @@ pub(crate) fn kkt_residual(
 ) -> (f64, usize) {
     let n = grad.len();
     let m = jac.nrows();
-    let at_lo = |i: usize| x[i] - lo[i] <= 1e-10 * (1.0 + lo[i].abs());
-    let at_hi = |i: usize| hi[i] - x[i] <= 1e-10 * (1.0 + hi[i].abs());
+    // An infinite bound is never active (`x - (-inf) <= inf` would hold in IEEE arithmetic and
+    // take the unbounded reserves out of the check).
+    let at_lo = |i: usize| lo[i].is_finite() && x[i] - lo[i] <= 1e-10 * (1.0 + lo[i].abs());
+    let at_hi = |i: usize| hi[i].is_finite() && hi[i] - x[i] <= 1e-10 * (1.0 + hi[i].abs());
     let free: Vec<usize> = (0..n).filter(|&i| !at_lo(i) && !at_hi(i)).collect();
     let mut a = faer::Mat::<f64>::zeros(m, m);
     let mut b = faer::Mat::<f64>::zeros(m, 1);
