@@ -14,7 +14,7 @@
 //! | [`mesh`], [`topology`], [`weld`], [`stats`] | [`TriMesh`] and what can be asked of it |
 //! | [`stl`] | [`read_stl`], [`write_stl_to`] (any writer), the [`StlReport`] of what was skipped |
 //! | [`primitives`] | plane patch, sphere cap, cylinder patch at a target element size |
-//! | [`implant`] | [`Implant`]: femoral condyles and insert dishes from [`ImplantParams`] |
+//! | [`implant`] | [`Implant`]: femoral condyles and insert dishes from [`ImplantParams`]; the dome [`PatellarButton`] |
 //!
 //! ```
 //! use arthro_geometry::{Dof, JointCoordinates};
@@ -62,7 +62,9 @@ pub mod weld;
 pub mod wrench;
 
 pub use error::GeometryError;
-pub use implant::{Compartment, Implant, ImplantParams, ImplantPreset};
+pub use implant::{
+    Compartment, Implant, ImplantParams, ImplantPreset, PatellarButton, PatellarButtonParams,
+};
 pub use joint::{Dof, JointCoordinates, JointJacobian, Pose, ToPose};
 pub use mesh::TriMesh;
 pub use mirror::{mirror_axial, mirror_point, mirror_pose, mirror_vector};

@@ -283,7 +283,11 @@ pub(crate) fn grid_triangles(nu: usize, nv: usize, wrap: bool) -> Vec<[u32; 3]> 
 
 /// Zips two closed rings by increasing azimuth. `inner` and `outer` are
 /// `(first index, count, offset in steps)`; triangles are counter-clockwise in (theta, phi).
-fn zip_rings(inner: (usize, usize, f64), outer: (usize, usize, f64), out: &mut Vec<[u32; 3]>) {
+pub(crate) fn zip_rings(
+    inner: (usize, usize, f64),
+    outer: (usize, usize, f64),
+    out: &mut Vec<[u32; 3]>,
+) {
     let (fa, ma, oa) = inner;
     let (fb, mb, ob) = outer;
     let angle_a = |j: usize| (j as f64 + oa) / ma as f64;

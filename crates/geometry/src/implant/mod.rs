@@ -22,10 +22,13 @@
 //! # Geometry
 //!
 //! See [`femur`] (sagittal J-curve of two tangent arcs swept by a frontal circle) and [`insert`]
-//! (toroidal dishes as height fields over a flat backside). Presets: [`ImplantPreset`].
+//! (toroidal dishes as height fields over a flat backside). Presets: [`ImplantPreset`]. The dome
+//! patellar button ([`patella`]) has its own frame (origin at the centre of its flat back, `+z` its
+//! axis toward the apex).
 
 pub mod femur;
 pub mod insert;
+pub mod patella;
 mod presets;
 
 use serde::{Deserialize, Serialize};
@@ -36,6 +39,7 @@ use crate::mesh::TriMesh;
 
 pub use femur::FemurParams;
 pub use insert::{InsertParams, PosteriorLip};
+pub use patella::{PatellarButton, PatellarButtonParams};
 pub use presets::ImplantPreset;
 
 /// The tibiofemoral compartment a triangle belongs to.
