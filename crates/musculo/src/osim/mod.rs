@@ -11,9 +11,13 @@
 //! joint function the reader does not know is an error, since no kinematics can be computed
 //! without it. Mesh files are looked up as OpenSim does (the path as given, then beside the
 //! model, then in the model's `Geometry/` folder); a missing one is a warning.
+//!
+//! [`write`] writes a model by editing its source text (components removed, renamed, added,
+//! properties set), every other byte kept.
 
 mod forces;
 mod joints;
+pub mod write;
 pub(crate) mod xml;
 
 use std::collections::HashMap;
