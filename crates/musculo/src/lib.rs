@@ -3,7 +3,9 @@
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
 //! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
 //! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact), and a COMAK-class
-//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame).
+//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame), and the
+//! total-knee-replacement version of a native model ([`tka`], written with the `.osim` editor
+//! [`osim::write`]).
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
 //! of arthro works in millimetres, and the conversion happens where this crate hands geometry to
@@ -42,6 +44,7 @@ pub mod function;
 pub mod inverse_dynamics;
 pub mod model;
 pub mod osim;
+pub mod tka;
 
 pub use error::{MusculoError, Result};
 pub use function::{Function, SimmSpline};
