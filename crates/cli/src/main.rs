@@ -37,7 +37,8 @@ enum Command {
     /// Simulate a trial under a control scenario (lc, dc, ldcs or a scenario file).
     #[command(allow_negative_numbers = true)]
     Simulate(cmd::simulate::Args),
-    /// OpenSim musculoskeletal models: info, path lengths and moment arms (m, rad, N).
+    /// OpenSim musculoskeletal models: info, path lengths and moment arms, inverse dynamics, the
+    /// TKA version of a native knee (m, rad, N).
     Model(cmd::model::Args),
     /// COMAK on an OpenSim-JAM COMAKTool settings file: muscles, ligaments, contact and the
     /// secondary knee coordinates per frame (SI, OpenSim-JAM's column names).

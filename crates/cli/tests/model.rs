@@ -199,3 +199,106 @@ fn info_lists_wrap_torus_and_coordinate_coupler_as_not_understood() {
         "{section}"
     );
 }
+
+/// The lenhart2015 model and the CAMS-Knee Innex folder of arthro-musculo's data (or the shared
+/// copies beside the repository); `None` (skip) outside CI when absent.
+fn tka_inputs() -> Option<(PathBuf, PathBuf)> {
+    let musculo = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../musculo");
+    let pick = |a: PathBuf, b: PathBuf| {
+        if a.exists() {
+            Some(a)
+        } else if b.exists() {
+            Some(b)
+        } else {
+            None
+        }
+    };
+    let model = pick(
+        musculo.join("data/lenhart2015/lenhart2015.osim"),
+        musculo.join("../../../shared/data/models/lenhart2015/lenhart2015.osim"),
+    );
+    let implant = pick(
+        musculo.join("data/cams-innex"),
+        musculo.join("../../../shared/data/implants/cams-innex"),
+    );
+    let found = model.zip(implant);
+    assert!(
+        found.is_some() || !std::env::var("CI").is_ok_and(|v| v == "true"),
+        "lenhart2015 or the CAMS-Knee Innex surfaces are missing (CI=true: fails)"
+    );
+    found
+}
+
+#[test]
+fn tka_writes_the_model_its_meshes_and_the_placement() {
+    let Some((model, implant)) = tka_inputs() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = arthro()
+        .args(["model", "tka", "--model"])
+        .arg(&model)
+        .arg("--implant")
+        .arg(&implant)
+        .args(["--slope-deg", "7", "-o"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("removed 22 cruciate bundles"), "{stdout}");
+    assert!(stdout.contains("tibial slope +7.00 deg"), "{stdout}");
+    assert!(stdout.contains("initial gaps"), "{stdout}");
+    for f in [
+        "lenhart2015_tka.osim",
+        "femur_implant_Mplus_JWI_contact.stl",
+        "tibia_inlay_JWI_contact.stl",
+        "patella_button_dome.stl",
+    ] {
+        assert!(dir.path().join(f).is_file(), "{f}");
+    }
+    // The placement file is TOML with the slope given and one table per component.
+    let text = std::fs::read_to_string(dir.path().join("placement.toml")).unwrap();
+    let v: toml::Value = toml::from_str(&text).unwrap();
+    assert!((v["tibial_slope_deg"].as_float().unwrap() - 7.0).abs() < 1e-12);
+    assert!((v["tibial_slope_rad"].as_float().unwrap() - 7f64.to_radians()).abs() < 1e-15);
+    for t in ["femoral", "tibial", "tibial_with_slope", "patellar"] {
+        assert_eq!(v[t]["translation_m"].as_array().unwrap().len(), 3, "{t}");
+        assert_eq!(v[t]["rotation_rad"].as_array().unwrap().len(), 3, "{t}");
+    }
+    // The .osim holds the sloped placement the file states: its inlay orientation is
+    // `tibial_with_slope`.
+    let osim = std::fs::read_to_string(dir.path().join("lenhart2015_tka.osim")).unwrap();
+    let r: Vec<String> = v["tibial_with_slope"]["rotation_rad"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_float().unwrap().to_string())
+        .collect();
+    assert!(osim.contains(&format!("<orientation>{}</orientation>", r.join(" "))));
+    assert!(!osim.contains("ACLpl1"));
+}
+
+#[test]
+fn tka_refuses_a_missing_implant_folder_naming_the_file() {
+    let Some((model, _)) = tka_inputs() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = arthro()
+        .args(["model", "tka", "--model"])
+        .arg(&model)
+        .arg("--implant")
+        .arg(dir.path().join("nowhere"))
+        .arg("-o")
+        .arg(dir.path().join("out"))
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("femur_implant_Mplus_JWI_contact.stl"), "{err}");
+}

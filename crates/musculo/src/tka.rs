@@ -217,14 +217,15 @@ impl TkaPlacement {
         }
     }
 
-    /// The placement as a small TOML document (m, rad; the slope also in degrees).
+    /// The placement as a small TOML document (m, rad; the slope also in degrees), every number
+    /// a float in its shortest round-trip spelling.
     pub fn to_toml(&self) -> String {
         let mut s = String::from(
             "# arthro TKA placement: each mesh frame in its body, translation_m in metres, \
              rotation_rad as OpenSim's body-fixed x-y-z angles in radians\n",
         );
         s.push_str(&format!(
-            "tibial_slope_rad = {}\ntibial_slope_deg = {}\n",
+            "tibial_slope_rad = {:?}\ntibial_slope_deg = {:?}\n",
             self.tibial_slope_rad,
             self.tibial_slope_rad.to_degrees()
         ));
@@ -235,7 +236,8 @@ impl TkaPlacement {
             ("tibial_with_slope", TIBIA_BODY, &sloped),
             ("patellar", PATELLA_BODY, &self.patellar),
         ] {
-            let v = |x: &Vector3<f64>| format!("[{}, {}, {}]", x.x, x.y, x.z);
+            // `{:?}` keeps a decimal point (`0.0`), so every number is a TOML float.
+            let v = |x: &Vector3<f64>| format!("[{:?}, {:?}, {:?}]", x.x, x.y, x.z);
             s.push_str(&format!(
                 "\n[{name}]\nbody = \"{body}\"\ntranslation_m = {}\nrotation_rad = {}\n",
                 v(&p.translation_m),

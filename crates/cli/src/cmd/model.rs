@@ -28,6 +28,9 @@ pub enum Command {
     /// Inverse dynamics from inertia, gravity and external loads (N m, N), as OpenSim's
     /// InverseDynamicsTool with forces_to_exclude = All.
     Id(IdArgs),
+    /// The total-knee-replacement version of a native-knee model: CAMS-Knee Innex components,
+    /// a dome patellar button, cruciates removed; prints and writes the placement.
+    Tka(super::model_tka::TkaArgs),
 }
 
 /// Arguments of `arthro model id`.
@@ -95,6 +98,7 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         Command::Info(a) => info(a),
         Command::Paths(a) => paths(a),
         Command::Id(a) => id(a),
+        Command::Tka(a) => super::model_tka::run(a),
     }
 }
 
