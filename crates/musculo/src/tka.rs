@@ -416,14 +416,22 @@ pub fn cruciate_ligaments(model: &Model) -> Vec<String> {
 /// and the same from the button's dome to the femoral surface. The signed distance of a point is
 /// its height above the plane of the nearest femoral triangle (by centroid), along that
 /// triangle's outward normal: exact on a flat patch, within the triangles' sagitta elsewhere.
+/// Each gap comes with the point where it is smallest, in its component's frame (mm): with the
+/// CAMS-Knee Innex inlay at zero slope that is on the raised anterior rim, not in the dish.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TkaGaps {
     /// Medial tibiofemoral gap (mm).
     pub medial_mm: f64,
+    /// Where it is smallest: an inlay vertex in the inlay's frame (mm).
+    pub medial_at_mm: Point3<f64>,
     /// Lateral tibiofemoral gap (mm).
     pub lateral_mm: f64,
+    /// Where it is smallest: an inlay vertex in the inlay's frame (mm).
+    pub lateral_at_mm: Point3<f64>,
     /// Patellofemoral gap (mm).
     pub patellofemoral_mm: f64,
+    /// Where it is smallest: a dome vertex in the button's frame (mm).
+    pub patellofemoral_at_mm: Point3<f64>,
 }
 
 /// A TKA model written to a folder.
@@ -622,26 +630,35 @@ pub fn initial_gaps(
             .expect("a femoral component has triangles");
         (p - c).dot(n)
     };
-    let side_min = |sign: f64| -> f64 {
-        implant
-            .inlay_mm
-            .vertices()
-            .iter()
-            .filter(|v| v.x * sign > 0.0)
-            .map(|v| gap((inlay * v).coords))
-            .fold(f64::INFINITY, f64::min)
+    let smallest = |points: &mut dyn Iterator<Item = &Point3<f64>>, pose: &Isometry3<f64>| {
+        points.map(|v| (gap((pose * v).coords), *v)).fold(
+            (f64::INFINITY, Point3::origin()),
+            |a, b| {
+                if b.0 < a.0 { b } else { a }
+            },
+        )
     };
-    let pf = implant
-        .button
-        .dome()
-        .vertices()
-        .iter()
-        .map(|v| gap((button * v).coords))
-        .fold(f64::INFINITY, f64::min);
+    let side = |sign: f64| {
+        smallest(
+            &mut implant
+                .inlay_mm
+                .vertices()
+                .iter()
+                .filter(|v| v.x * sign > 0.0),
+            &inlay,
+        )
+    };
+    let (medial_mm, medial_at_mm) = side(-1.0);
+    let (lateral_mm, lateral_at_mm) = side(1.0);
+    let (patellofemoral_mm, patellofemoral_at_mm) =
+        smallest(&mut implant.button.dome().vertices().iter(), &button);
     Ok(TkaGaps {
-        medial_mm: side_min(-1.0),
-        lateral_mm: side_min(1.0),
-        patellofemoral_mm: pf,
+        medial_mm,
+        medial_at_mm,
+        lateral_mm,
+        lateral_at_mm,
+        patellofemoral_mm,
+        patellofemoral_at_mm,
     })
 }
 

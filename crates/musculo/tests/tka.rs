@@ -82,8 +82,8 @@ fn build(slope_rad: f64) -> Option<Built> {
     let dir = tempfile::tempdir().unwrap();
     let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
     println!(
-        "initial gaps at the default pose: medial {:.3} mm, lateral {:.3} mm, patellofemoral {:.3} mm",
-        built.gaps.medial_mm, built.gaps.lateral_mm, built.gaps.patellofemoral_mm
+        "slope {slope_rad} rad, initial gaps at the default pose: {:?}",
+        built.gaps
     );
     let tka = read_model(&built.osim).unwrap();
     Some(Built {
@@ -213,4 +213,40 @@ fn tka_model_is_deterministic() {
     let text = |p: &Path| std::fs::read(p).unwrap();
     assert_eq!(text(&a.osim), text(&b.osim));
     assert_eq!(a.placement, b.placement);
+}
+
+#[test]
+fn initial_gaps_match_the_scipy_reference_at_the_cams_seat() {
+    // At slope 0 and the default pose the inlay sits under the component exactly as in
+    // OpenSim-JAM's CAMS model, so the gaps are the seat's: reference/tka_cams_seat_gaps.csv
+    // from scripts/tka_gap_reference.py (numpy + scipy cKDTree, its own STL reader and seat).
+    // Tolerance: the same float32 vertices in other frames; 1e-6 mm is far above f64 rounding.
+    let (Some(lenhart), Some(cams)) = (common::lenhart_osim(), cams_dir()) else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant).unwrap();
+    let g = arthro_musculo::tka::initial_gaps(&native, &implant, &placement).unwrap();
+    let csv = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("reference/tka_cams_seat_gaps.csv"),
+    )
+    .unwrap();
+    for line in csv.lines().skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        let num = |k: usize| f[k].parse::<f64>().unwrap();
+        let (gap, at) = match f[0] {
+            "medial" => (g.medial_mm, g.medial_at_mm),
+            "lateral" => (g.lateral_mm, g.lateral_at_mm),
+            other => panic!("unknown side {other}"),
+        };
+        assert!(
+            (gap - num(1)).abs() < 1e-6,
+            "{}: {gap} against {}",
+            f[0],
+            num(1)
+        );
+        let expected = Vector3::new(num(2), num(3), num(4));
+        assert!((at.coords - expected).norm() < 1e-5, "{}: at {at}", f[0]);
+    }
 }

@@ -97,9 +97,29 @@ pub fn run(a: TkaArgs) -> anyhow::Result<()> {
         "removed {named} cruciate bundles ({} components in all)",
         built.edits.removed.len()
     );
+    let g = &built.gaps;
+    let at = |x: f64, y: f64, z: f64| format!("({x:.1}, {y:.1}, {z:.1})");
     println!(
-        "initial gaps at the model's default pose (negative: overlap): medial {:.3} mm, lateral {:.3} mm, patellofemoral {:.3} mm",
-        built.gaps.medial_mm, built.gaps.lateral_mm, built.gaps.patellofemoral_mm
+        "initial gaps at the model's default pose (negative: overlap), where smallest (mm, component frame):"
+    );
+    println!(
+        "  medial         {:+.3} mm at inlay {}",
+        g.medial_mm,
+        at(g.medial_at_mm.x, g.medial_at_mm.y, g.medial_at_mm.z)
+    );
+    println!(
+        "  lateral        {:+.3} mm at inlay {}",
+        g.lateral_mm,
+        at(g.lateral_at_mm.x, g.lateral_at_mm.y, g.lateral_at_mm.z)
+    );
+    println!(
+        "  patellofemoral {:+.3} mm at button {}",
+        g.patellofemoral_mm,
+        at(
+            g.patellofemoral_at_mm.x,
+            g.patellofemoral_at_mm.y,
+            g.patellofemoral_at_mm.z
+        )
     );
     // The written model must read back.
     let back = read_model(&built.osim)
