@@ -12,7 +12,7 @@
 //! without it. Mesh files are looked up as OpenSim does (the path as given, then beside the
 //! model, then in the model's `Geometry/` folder); a missing one is a warning.
 //!
-//! [`write`] writes a model by editing its source text (components removed, renamed, added,
+//! [`write`](mod@write) writes a model by editing its source text (components removed, renamed, added,
 //! properties set), every other byte kept.
 
 mod forces;
