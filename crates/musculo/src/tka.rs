@@ -42,7 +42,11 @@
 //! 3. **Tibial slope** ([`TkaPlacement::tibial_slope_rad`], default 0): a rotation of the inlay
 //!    about its own medio-lateral axis (component `+x`) through its origin; **posterior slope
 //!    positive** (the posterior edge goes down, the anterior edge up). At 0 the inlay keeps the
-//!    seat of step 2.
+//!    seat of step 2, its base plane perpendicular to `tibia_proximal_r`'s `y` (in lenhart2015
+//!    the tibia's long axis). The inlay's origin is OpenSim-JAM's: at the level of the dish
+//!    lowest points, about midway between them, 5.8 mm anterior of them; a posterior slope
+//!    therefore lowers the dishes a little and raises the anterior rim (at full extension, 7 deg
+//!    puts 2.4 mm of the rim into the component until the knee settles).
 //! 4. **Patellar button**: its axis (button `+z`, toward the apex) along the area-weighted mean
 //!    normal of the native patellar cartilage (the direction the articular surface faces, toward
 //!    the femur), its button `x` along the patella's superior axis (`+y`) made perpendicular to
