@@ -17,6 +17,7 @@
 
 mod forces;
 mod joints;
+mod splice;
 pub mod write;
 pub(crate) mod xml;
 
