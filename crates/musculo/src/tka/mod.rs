@@ -91,10 +91,11 @@ pub const UHMWPE_POISSON: f64 = 0.46;
 /// (arthro-geometry's `ImplantPreset::UltraCongruent`).
 pub const INLAY_THICKNESS_M: f64 = 0.006;
 
-/// The bodies the components go on.
+/// The bodies the components go on (lenhart2015's and OpenSim-JAM's names).
 pub(crate) const FEMUR_BODY: &str = "femur_distal_r";
 pub(crate) const TIBIA_BODY: &str = "tibia_proximal_r";
 pub(crate) const PATELLA_BODY: &str = "patella_r";
+
 /// The implant: the two CAMS-Knee surfaces, OpenSim-JAM's seat of the inlay and the button.
 #[derive(Debug, Clone)]
 pub struct TkaImplant {
