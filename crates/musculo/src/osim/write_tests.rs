@@ -329,3 +329,83 @@ fn tempfile_dir() -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     dir
 }
+
+/// A model of `n` ligaments and one watcher per `(watcher, ligament)` pair that names it in a
+/// socket, with the indentation and line breaks of an OpenSim file.
+fn generated(n: usize, watches: &[usize]) -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n\t<Model name=\"g\">\n\t\t<ForceSet name=\"forceset\">\n\t\t\t<objects>\n",
+    );
+    for i in 0..n {
+        s += &format!(
+            "\t\t\t\t<Blankevoort1991Ligament name=\"L{i}\">\n\t\t\t\t\t<linear_stiffness>{}</linear_stiffness>\n\t\t\t\t</Blankevoort1991Ligament>\n",
+            100 + i
+        );
+    }
+    for (k, &l) in watches.iter().enumerate() {
+        s += &format!(
+            "\t\t\t\t<Watcher name=\"W{k}\"><socket_force>/forceset/L{}</socket_force></Watcher>\n",
+            l % n
+        );
+    }
+    s + "\t\t\t</objects>\n\t\t</ForceSet>\n\t</Model>\n</OpenSimDocument>\n"
+}
+
+#[test]
+fn removing_any_subset_keeps_the_rest_verbatim() {
+    use proptest::prelude::*;
+    let strategy = (1usize..8).prop_flat_map(|n| {
+        (
+            Just(n),
+            proptest::collection::vec(0usize..8, 0..6),
+            proptest::collection::vec(any::<bool>(), n),
+        )
+    });
+    arthro_test_support::run_property(
+        arthro_test_support::capped_config(4, 64),
+        file!(),
+        "removing_any_subset_keeps_the_rest_verbatim",
+        strategy,
+        |(n, watches, remove)| {
+            let text = generated(n, &watches);
+            let p = Path::new("g.osim");
+            let edits: Vec<OsimEdit> = (0..n)
+                .filter(|&i| remove[i])
+                .map(|i| {
+                    OsimEdit::Remove(ComponentRef::typed(
+                        "Blankevoort1991Ligament",
+                        format!("L{i}"),
+                    ))
+                })
+                .collect();
+            let (out, report) =
+                edit_osim(&text, p, &edits).map_err(|e| TestCaseError::fail(e.to_string()))?;
+            // The result is what generating without the removed components gives, byte for byte.
+            let kept: Vec<usize> = (0..n).filter(|&i| !remove[i]).collect();
+            let mut expected = String::from(
+                "<?xml version=\"1.0\" encoding=\"UTF-8\" ?>\n<OpenSimDocument Version=\"40000\">\n\t<Model name=\"g\">\n\t\t<ForceSet name=\"forceset\">\n\t\t\t<objects>\n",
+            );
+            for &i in &kept {
+                expected += &format!(
+                    "\t\t\t\t<Blankevoort1991Ligament name=\"L{i}\">\n\t\t\t\t\t<linear_stiffness>{}</linear_stiffness>\n\t\t\t\t</Blankevoort1991Ligament>\n",
+                    100 + i
+                );
+            }
+            let mut watchers_gone = 0;
+            for (k, &l) in watches.iter().enumerate() {
+                if remove[l % n] {
+                    watchers_gone += 1;
+                } else {
+                    expected += &format!(
+                        "\t\t\t\t<Watcher name=\"W{k}\"><socket_force>/forceset/L{}</socket_force></Watcher>\n",
+                        l % n
+                    );
+                }
+            }
+            expected += "\t\t\t</objects>\n\t\t</ForceSet>\n\t</Model>\n</OpenSimDocument>\n";
+            prop_assert_eq!(&out, &expected);
+            prop_assert_eq!(report.removed.len(), edits.len() + watchers_gone);
+            Ok(())
+        },
+    );
+}
