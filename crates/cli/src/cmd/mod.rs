@@ -7,6 +7,7 @@ pub mod input;
 pub mod ligament;
 pub mod mesh;
 pub mod model;
+pub mod model_tka;
 pub mod pressure_map;
 pub mod psd;
 pub mod simulate;

@@ -11,9 +11,14 @@
 //! joint function the reader does not know is an error, since no kinematics can be computed
 //! without it. Mesh files are looked up as OpenSim does (the path as given, then beside the
 //! model, then in the model's `Geometry/` folder); a missing one is a warning.
+//!
+//! [`write`](mod@write) writes a model by editing its source text (components removed, renamed, added,
+//! properties set), every other byte kept.
 
 mod forces;
 mod joints;
+mod splice;
+pub mod write;
 pub(crate) mod xml;
 
 use std::collections::HashMap;
