@@ -42,6 +42,7 @@ pub mod function;
 pub mod inverse_dynamics;
 pub mod model;
 pub mod osim;
+pub mod passive;
 
 pub use error::{MusculoError, Result};
 pub use function::{Function, SimmSpline};

@@ -24,7 +24,7 @@
 use nalgebra::DMatrix;
 
 use crate::contact::{ArticularContactForces, ArticularContactModel};
-use crate::error::Result;
+use crate::error::{MusculoError, Result};
 use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::generalized_forces;
 use crate::kinematics::Kinematics;
@@ -55,6 +55,92 @@ pub(crate) struct LigamentTerm {
     pub path: usize,
     pub slack_length: f64,
     pub law: BlankevoortLaw,
+}
+
+/// Per model path, the coordinates that can change its length: those of joints on the way to
+/// the ground of some but not all of the path's bodies, and those moving its points.
+pub(crate) fn path_coordinates(model: &Model) -> Result<Vec<Vec<usize>>> {
+    let kin0 = Kinematics::new(model, &model.default_coordinates())?;
+    let paths = model
+        .paths
+        .iter()
+        .map(|p| {
+            let mut bodies: Vec<usize> = p
+                .points
+                .iter()
+                .map(|pt| model.frames[pt.frame].body)
+                .collect();
+            bodies.extend(
+                p.wraps
+                    .iter()
+                    .map(|w| model.frames[model.wrap_objects[w.wrap_object].frame].body),
+            );
+            let chains: Vec<&[usize]> = bodies.iter().map(|&b| kin0.chain(b)).collect();
+            let mut coords = Vec::new();
+            for ch in &chains {
+                for &j in *ch {
+                    if chains.iter().all(|c| c.contains(&j)) {
+                        continue;
+                    }
+                    for &c in &model.joints[j].coordinates {
+                        if !coords.contains(&c) {
+                            coords.push(c);
+                        }
+                    }
+                }
+            }
+            for pt in &p.points {
+                if let crate::model::PathPointKind::Moving { components } = &pt.kind {
+                    for (_, c) in components.iter().flatten() {
+                        if !coords.contains(c) {
+                            coords.push(*c);
+                        }
+                    }
+                }
+            }
+            coords.sort_unstable();
+            coords
+        })
+        .collect();
+    Ok(paths)
+}
+
+/// The model's ligaments that apply force, each with its Blankevoort law, in model order.
+pub(crate) fn ligament_terms(model: &Model) -> Result<Vec<LigamentTerm>> {
+    model
+        .ligaments
+        .iter()
+        .filter(|l| l.applies_force)
+        .map(|l| {
+            let law =
+                arthro_scenarios::BlankevoortLaw::new(l.linear_stiffness, l.transition_strain)
+                    .and_then(|law| law.with_damping(l.damping_coefficient))
+                    .map_err(|e| {
+                        MusculoError::InvalidInput(format!("ligament `{}`: {e}", l.name))
+                    })?;
+            if l.slack_length <= 0.0 || l.slack_length.is_nan() {
+                return Err(MusculoError::InvalidInput(format!(
+                    "ligament `{}`: slack length {} must be positive",
+                    l.name, l.slack_length
+                )));
+            }
+            Ok(LigamentTerm {
+                path: l.path,
+                slack_length: l.slack_length,
+                law,
+            })
+        })
+        .collect::<Result<Vec<_>>>()
+}
+
+/// The model's articular contact forces that apply force, ready to evaluate.
+pub(crate) fn contact_models(model: &Model) -> Result<Vec<ArticularContactModel>> {
+    model
+        .contacts
+        .iter()
+        .filter(|c| c.applies_force)
+        .map(|c| ArticularContactModel::from_model(model, &c.name))
+        .collect::<Result<Vec<_>>>()
 }
 
 /// Everything of the model that does not change from frame to frame.
@@ -107,6 +193,8 @@ pub(crate) struct Geometry {
     pub muscle_arms: DMatrix<f64>,
     /// Ligament moment arms, constrained rows x ligaments.
     pub ligament_arms: DMatrix<f64>,
+    /// Ligament path lengths (m).
+    pub ligament_length: Vec<f64>,
     /// Ligament tensions (N).
     pub ligament_force: Vec<f64>,
     /// `d tension / d strain` and `d tension / d strain rate` (N, N s).
@@ -125,7 +213,45 @@ pub(crate) struct ContactEval {
     pub derivative: Option<(nalgebra::Matrix6<f64>, nalgebra::Matrix6xX<f64>)>,
 }
 
-impl Evaluator<'_> {
+impl<'m> Evaluator<'m> {
+    /// Ligaments, contacts, springs and gravity, and the muscles (COMAK's `a F_max` along the
+    /// path) when `with_muscles`, without reserves, external loads or COMAK damping, on the
+    /// constrained coordinates `primary` then `secondary` (model coordinate indices).
+    pub fn passive(
+        model: &'m Model,
+        primary: &[usize],
+        secondary: &[usize],
+        with_muscles: bool,
+    ) -> Result<Self> {
+        let mut cons = primary.to_vec();
+        cons.extend(secondary);
+        let mut row_of = vec![None; model.coordinates.len()];
+        for (r, &c) in cons.iter().enumerate() {
+            row_of[c] = Some(r);
+        }
+        let muscles: Vec<usize> = (0..model.muscles.len())
+            .filter(|&m| with_muscles && model.muscles[m].applies_force)
+            .collect();
+        Ok(Self {
+            model,
+            loads: None,
+            cons,
+            n_primary: primary.len(),
+            secondary: secondary.to_vec(),
+            damping: vec![0.0; secondary.len()],
+            muscle_force: muscles
+                .iter()
+                .map(|&m| model.muscles[m].max_isometric_force)
+                .collect(),
+            muscles,
+            reserves: Vec::new(),
+            ligaments: ligament_terms(model)?,
+            path_coords: path_coordinates(model)?,
+            contacts: contact_models(model)?,
+            row_of,
+        })
+    }
+
     /// Number of constrained rows.
     pub fn rows(&self) -> usize {
         self.cons.len()
@@ -182,6 +308,7 @@ impl Evaluator<'_> {
         let nl = self.ligaments.len();
         let mut ligament_arms = DMatrix::zeros(m, nl);
         let mut ligament_force = vec![0.0; nl];
+        let mut ligament_length = vec![0.0; nl];
         let mut ligament_slope = vec![(0.0, 0.0); nl];
         for (k, lig) in self.ligaments.iter().enumerate() {
             let (length, rows, speed) = arms_of(lig.path);
@@ -196,6 +323,7 @@ impl Evaluator<'_> {
                 - lig.law.total_force(strain, rate - hr))
                 / (2.0 * hr);
             ligament_force[k] = f;
+            ligament_length[k] = length;
             ligament_slope[k] = (de, dr);
             for r in 0..m {
                 ligament_arms[(r, k)] = rows[r];
@@ -221,6 +349,7 @@ impl Evaluator<'_> {
                 base,
                 muscle_arms,
                 ligament_arms,
+                ligament_length,
                 ligament_force,
                 ligament_slope,
                 tau,

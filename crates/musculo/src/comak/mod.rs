@@ -72,11 +72,10 @@ use crate::contact::{ArticularContactForces, ArticularContactModel};
 use crate::error::{MusculoError, Result};
 use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::{ProcessedCoordinates, process_coordinates};
-use crate::kinematics::Kinematics;
 use crate::model::{Model, MotionType};
 use crate::motion::CoordinateTrajectory;
 pub use eval::Reserve;
-use eval::{Evaluator, FrameState, LigamentTerm};
+use eval::{Evaluator, FrameState};
 use qp::Bound;
 
 /// COMAK's muscle specific tension for the volumes, Pa.
@@ -291,7 +290,10 @@ pub struct ContactSummary {
     pub area: f64,
 }
 
-fn summarize_contact(pair: &ArticularContactModel, f: &ArticularContactForces) -> ContactSummary {
+pub(crate) fn summarize_contact(
+    pair: &ArticularContactModel,
+    f: &ArticularContactForces,
+) -> ContactSummary {
     let r = &f.in_casting_frame;
     let mesh = pair.pair().casting();
     let (mut med, mut lat) = (Vector3::zeros(), Vector3::zeros());
@@ -453,50 +455,7 @@ impl<'m> ComakProblem<'m> {
         for (r, &c) in cons.iter().enumerate() {
             row_of[c] = Some(r);
         }
-        // Coordinates that can change each path's length: those of joints on the way to the
-        // ground of some but not all of the path's bodies, and those moving its points.
-        let kin0 = Kinematics::new(model, &model.default_coordinates())?;
-        let path_coords = model
-            .paths
-            .iter()
-            .map(|p| {
-                let mut bodies: Vec<usize> = p
-                    .points
-                    .iter()
-                    .map(|pt| model.frames[pt.frame].body)
-                    .collect();
-                bodies.extend(
-                    p.wraps
-                        .iter()
-                        .map(|w| model.frames[model.wrap_objects[w.wrap_object].frame].body),
-                );
-                let chains: Vec<&[usize]> = bodies.iter().map(|&b| kin0.chain(b)).collect();
-                let mut coords = Vec::new();
-                for ch in &chains {
-                    for &j in *ch {
-                        if chains.iter().all(|c| c.contains(&j)) {
-                            continue;
-                        }
-                        for &c in &model.joints[j].coordinates {
-                            if !coords.contains(&c) {
-                                coords.push(c);
-                            }
-                        }
-                    }
-                }
-                for pt in &p.points {
-                    if let crate::model::PathPointKind::Moving { components } = &pt.kind {
-                        for (_, c) in components.iter().flatten() {
-                            if !coords.contains(c) {
-                                coords.push(*c);
-                            }
-                        }
-                    }
-                }
-                coords.sort_unstable();
-                coords
-            })
-            .collect();
+        let path_coords = eval::path_coordinates(model)?;
         let muscles: Vec<usize> = (0..model.muscles.len())
             .filter(|&m| model.muscles[m].applies_force)
             .collect();
@@ -543,36 +502,8 @@ impl<'m> ComakProblem<'m> {
                 model.coordinates[cons[row]].name
             )));
         }
-        let ligaments = model
-            .ligaments
-            .iter()
-            .filter(|l| l.applies_force)
-            .map(|l| {
-                let law =
-                    arthro_scenarios::BlankevoortLaw::new(l.linear_stiffness, l.transition_strain)
-                        .and_then(|law| law.with_damping(l.damping_coefficient))
-                        .map_err(|e| {
-                            MusculoError::InvalidInput(format!("ligament `{}`: {e}", l.name))
-                        })?;
-                if l.slack_length <= 0.0 || l.slack_length.is_nan() {
-                    return Err(MusculoError::InvalidInput(format!(
-                        "ligament `{}`: slack length {} must be positive",
-                        l.name, l.slack_length
-                    )));
-                }
-                Ok(LigamentTerm {
-                    path: l.path,
-                    slack_length: l.slack_length,
-                    law,
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let contacts = model
-            .contacts
-            .iter()
-            .filter(|c| c.applies_force)
-            .map(|c| ArticularContactModel::from_model(model, &c.name))
-            .collect::<Result<Vec<_>>>()?;
+        let ligaments = eval::ligament_terms(model)?;
+        let contacts = eval::contact_models(model)?;
         let contact_caches = contacts.iter().map(|c| c.new_cache()).collect();
         // Cost parameters: by muscle name (the path's last element).
         let mut desired_fn: Vec<Option<&crate::function::Function>> = vec![None; muscles.len()];
@@ -737,9 +668,8 @@ impl<'m> ComakProblem<'m> {
     /// # Errors
     /// Evaluation errors (a contact the contact crate refuses).
     pub fn settle(&mut self) -> Result<SettleReport> {
-        let ns = self.ev.secondary.len();
         let i0 = self.frames[0];
-        let mut s: Vec<f64> = self
+        let s: Vec<f64> = self
             .ev
             .secondary
             .iter()
@@ -748,76 +678,13 @@ impl<'m> ComakProblem<'m> {
         let st = self.state(0, &s, false);
         let a = vec![SETTLE_ACTIVATION; self.ev.muscles.len()];
         let u = vec![0.0; self.ev.reserves.len()];
-        let np = self.ev.n_primary;
         let mut caches = std::mem::take(&mut self.contact_caches);
-        let out = (|| {
-            let mut it = 0;
-            loop {
-                let g = self.ev.geometry(&st, &s, &mut caches, true)?;
-                let r = self.ev.residual(&g, &a, &u);
-                let rs: Vec<f64> = r[np..].to_vec();
-                let res = rs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if it >= self.options.settle_iterations {
-                    return Ok(SettleReport {
-                        converged: false,
-                        iterations: it,
-                        residual_max: res,
-                        secondary: s,
-                    });
-                }
-                let j = self.ev.secondary_jacobian(&st, &s, &a, &g)?;
-                let mut k = faer::Mat::<f64>::zeros(ns, ns);
-                let mut b = faer::Mat::<f64>::zeros(ns, 1);
-                for r_ in 0..ns {
-                    for c in 0..ns {
-                        k[(r_, c)] = j[(np + r_, c)] * self.scale[c];
-                    }
-                    b[(r_, 0)] = -rs[r_];
-                }
-                use faer::linalg::solvers::Solve;
-                let x = k.partial_piv_lu().solve(&b);
-                let mut ds: Vec<f64> = (0..ns).map(|c| x[(c, 0)] * self.scale[c]).collect();
-                if ds.iter().any(|v| !v.is_finite()) {
-                    return Err(MusculoError::InvalidInput(
-                        "settle step: singular secondary Jacobian".into(),
-                    ));
-                }
-                // Trust region: at most 0.05 rad or 2 mm per step.
-                let big = ds
-                    .iter()
-                    .zip(&self.scale)
-                    .map(|(d, sc)| d.abs() / if *sc < 1.0 { 2e-3 } else { 0.05 })
-                    .fold(0.0, f64::max);
-                if big > 1.0 {
-                    ds.iter_mut().for_each(|d| *d /= big);
-                }
-                let step_max = ds.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                if res <= self.options.force_tolerance && step_max < self.settle_threshold {
-                    return Ok(SettleReport {
-                        converged: true,
-                        iterations: it,
-                        residual_max: res,
-                        secondary: s,
-                    });
-                }
-                // Backtracking on the residual's norm.
-                let norm0: f64 = rs.iter().map(|v| v * v).sum();
-                let mut alpha = 1.0;
-                let mut next = s.clone();
-                for _ in 0..12 {
-                    next = s.iter().zip(&ds).map(|(v, d)| v + alpha * d).collect();
-                    let g1 = self.ev.geometry(&st, &next, &mut caches, false)?;
-                    let r1 = self.ev.residual(&g1, &a, &u);
-                    let norm1: f64 = r1[np..].iter().map(|v| v * v).sum();
-                    if norm1 < (1.0 - 1e-4 * alpha) * norm0 {
-                        break;
-                    }
-                    alpha *= 0.5;
-                }
-                s = next;
-                it += 1;
-            }
-        })();
+        let limits = SettleLimits {
+            force_tolerance: self.options.force_tolerance,
+            step_threshold: self.settle_threshold,
+            max_iterations: self.options.settle_iterations,
+        };
+        let out = settle_static(&self.ev, &st, s, &a, &u, &self.scale, limits, &mut caches);
         self.contact_caches = caches;
         out
     }
@@ -1095,6 +962,103 @@ impl<'m> ComakProblem<'m> {
                 .collect(),
             active: x.active.clone(),
         }
+    }
+}
+
+/// The tolerances of a static settle (Newton on the secondary residuals).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SettleLimits {
+    /// Largest secondary residual of a converged settle, N or N m.
+    pub force_tolerance: f64,
+    /// Largest Newton step of a converged settle, rad or m.
+    pub step_threshold: f64,
+    /// Newton iterations allowed.
+    pub max_iterations: u32,
+}
+
+/// Newton's method on the secondary rows of `ev`'s residual at the static state `st`
+/// (activations `a`, reserve controls `u` held), from `s` (model units; `scale` the internal
+/// unit of each secondary: 1 for radians, 1e-3 for metres), with a trust region of 0.05 rad or
+/// 2 mm per step and backtracking on the residual's norm. Converged when the largest residual
+/// is below `limits.force_tolerance` and the largest step below `limits.step_threshold`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn settle_static(
+    ev: &Evaluator,
+    st: &FrameState,
+    mut s: Vec<f64>,
+    a: &[f64],
+    u: &[f64],
+    scale: &[f64],
+    limits: SettleLimits,
+    caches: &mut [CartilageCache],
+) -> Result<SettleReport> {
+    let ns = ev.secondary.len();
+    let np = ev.n_primary;
+    let mut it = 0;
+    loop {
+        let g = ev.geometry(st, &s, caches, true)?;
+        let r = ev.residual(&g, a, u);
+        let rs: Vec<f64> = r[np..].to_vec();
+        let res = rs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if it >= limits.max_iterations {
+            return Ok(SettleReport {
+                converged: false,
+                iterations: it,
+                residual_max: res,
+                secondary: s,
+            });
+        }
+        let j = ev.secondary_jacobian(st, &s, a, &g)?;
+        let mut k = faer::Mat::<f64>::zeros(ns, ns);
+        let mut b = faer::Mat::<f64>::zeros(ns, 1);
+        for r_ in 0..ns {
+            for c in 0..ns {
+                k[(r_, c)] = j[(np + r_, c)] * scale[c];
+            }
+            b[(r_, 0)] = -rs[r_];
+        }
+        use faer::linalg::solvers::Solve;
+        let x = k.partial_piv_lu().solve(&b);
+        let mut ds: Vec<f64> = (0..ns).map(|c| x[(c, 0)] * scale[c]).collect();
+        if ds.iter().any(|v| !v.is_finite()) {
+            return Err(MusculoError::InvalidInput(
+                "settle step: singular secondary Jacobian".into(),
+            ));
+        }
+        // Trust region: at most 0.05 rad or 2 mm per step.
+        let big = ds
+            .iter()
+            .zip(scale)
+            .map(|(d, sc)| d.abs() / if *sc < 1.0 { 2e-3 } else { 0.05 })
+            .fold(0.0, f64::max);
+        if big > 1.0 {
+            ds.iter_mut().for_each(|d| *d /= big);
+        }
+        let step_max = ds.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        if res <= limits.force_tolerance && step_max < limits.step_threshold {
+            return Ok(SettleReport {
+                converged: true,
+                iterations: it,
+                residual_max: res,
+                secondary: s,
+            });
+        }
+        // Backtracking on the residual's norm.
+        let norm0: f64 = rs.iter().map(|v| v * v).sum();
+        let mut alpha = 1.0;
+        let mut next = s.clone();
+        for _ in 0..12 {
+            next = s.iter().zip(&ds).map(|(v, d)| v + alpha * d).collect();
+            let g1 = ev.geometry(st, &next, caches, false)?;
+            let r1 = ev.residual(&g1, a, u);
+            let norm1: f64 = r1[np..].iter().map(|v| v * v).sum();
+            if norm1 < (1.0 - 1e-4 * alpha) * norm0 {
+                break;
+            }
+            alpha *= 0.5;
+        }
+        s = next;
+        it += 1;
     }
 }
 
