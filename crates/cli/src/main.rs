@@ -43,6 +43,11 @@ enum Command {
     /// secondary knee coordinates per frame (SI, OpenSim-JAM's column names).
     #[command(allow_negative_numbers = true)]
     Comak(cmd::comak::Args),
+    /// Passive knee flexion: the secondary knee coordinates settled under ligaments, contact
+    /// and gravity over a flexion sweep, optionally after recalibrating the ligaments' slack
+    /// lengths (SI, OpenSim-JAM's column names).
+    #[command(allow_negative_numbers = true)]
+    PassiveFlexion(cmd::passive_flexion::Args),
 }
 
 fn main() -> std::process::ExitCode {
@@ -56,6 +61,7 @@ fn main() -> std::process::ExitCode {
         Command::Simulate(args) => cmd::simulate::run(args),
         Command::Model(args) => cmd::model::run(args),
         Command::Comak(args) => cmd::comak::run(args),
+        Command::PassiveFlexion(args) => cmd::passive_flexion::run(args),
     };
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use arthro_data::{StorageHeader, Trial, write_storage};
-use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
+use arthro_musculo::comak::{
+    ComakInputs, ComakOptions, ComakProblem, FrameSolution, contact_table,
+};
 use arthro_musculo::comak_settings::ComakSettings;
 use arthro_musculo::motion::sto_header;
 use clap::Parser;
@@ -244,67 +246,8 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     write(&dir, &prefix, "convergence", &settings, &conv)?;
 
     // Contact: per pair, `<pair>_` columns with the unit as a suffix.
-    let mut cont = Trial::new(time.clone())?;
-    let npairs = frames.first().map_or(0, |f| f.contacts.len());
-    for p in 0..npairs {
-        let name = &frames[0].contacts[p].name;
-        let pre = name.strip_suffix("_contact").unwrap_or(name).to_string();
-        let axes = ["x", "y", "z"];
-        for (a, ax) in axes.iter().enumerate() {
-            col(
-                &mut cont,
-                &format!("{pre}_force_{ax}_N"),
-                "N",
-                frames.iter().map(|f| f.contacts[p].force[a]).collect(),
-            )?;
-        }
-        for side in ["medial", "lateral"] {
-            for (a, ax) in axes.iter().enumerate() {
-                col(
-                    &mut cont,
-                    &format!("{pre}_{side}_force_{ax}_N"),
-                    "N",
-                    frames
-                        .iter()
-                        .map(|f| {
-                            let c = &f.contacts[p];
-                            if side == "medial" {
-                                c.medial_force[a]
-                            } else {
-                                c.lateral_force[a]
-                            }
-                        })
-                        .collect(),
-                )?;
-            }
-        }
-        for (a, ax) in axes.iter().enumerate() {
-            col(
-                &mut cont,
-                &format!("{pre}_cop_{ax}_m"),
-                "m",
-                frames
-                    .iter()
-                    .map(|f| f.contacts[p].centre_of_pressure.map_or(f64::NAN, |c| c[a]))
-                    .collect(),
-            )?;
-        }
-        col(
-            &mut cont,
-            &format!("{pre}_peak_pressure_MPa"),
-            "MPa",
-            frames
-                .iter()
-                .map(|f| f.contacts[p].peak_pressure * 1e-6)
-                .collect(),
-        )?;
-        col(
-            &mut cont,
-            &format!("{pre}_area_mm2"),
-            "mm^2",
-            frames.iter().map(|f| f.contacts[p].area * 1e6).collect(),
-        )?;
-    }
+    let contacts: Vec<&[_]> = frames.iter().map(|f| f.contacts.as_slice()).collect();
+    let cont = contact_table(time.clone(), &contacts)?;
     write(&dir, &prefix, "contact", &settings, &cont)?;
 
     let failed: Vec<&FrameSolution> = frames.iter().filter(|f| !f.converged).collect();

@@ -7,5 +7,6 @@ pub mod input;
 pub mod ligament;
 pub mod mesh;
 pub mod model;
+pub mod passive_flexion;
 pub mod psd;
 pub mod simulate;

@@ -57,8 +57,11 @@
 //! triangle's stiffness there, and a stationary point in the smooth sense need not exist.
 //! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
 
+mod contact_table;
 pub mod eval;
 mod qp;
+
+pub use contact_table::contact_table;
 
 use std::path::Path;
 use std::time::Instant;
