@@ -14,9 +14,9 @@
 //!
 //! Why the muscles are in by default: without them nothing but the patellar tendon, the
 //! patellofemoral ligaments and gravity holds the patella, and on lenhart2015 its flexion is then
-//! not determined by the knee's (measured, 10 deg steps: `pf_flex_r` settles at 61.6 deg for
-//! every knee angle from 20 to 60 deg, the patellar tendon slack) and the angles 0 and 10 deg
-//! stall at a 3 N residual after 100 Newton iterations. With 2 % every angle converges in 7-8
+//! not determined by the knee's (measured, 1 deg steps: `pf_flex_r` stays at 61.6 deg for knee
+//! angles from about 20 to 60 deg, the patellar tendon slack) and 0 deg stalls at a 2.7 N
+//! residual after 100 Newton iterations. With 2 % every angle converges in at most 8
 //! iterations and the patella flexes 0.75 deg per degree of knee flexion.
 //!
 //! The residuals and their secondary Jacobian are COMAK's ([`crate::comak`]: the same
@@ -49,11 +49,11 @@
 //! largest `|strain - target|` at the settled pose is below [`RecalibrationOptions::tolerance`].
 //! On lenhart2015 that iteration does not converge: measured, with all 76 bundles or with the
 //! 53 non-cruciate ones, the largest strain error falls from 20.6 % to 1.9 % (1.2 %) after the
-//! first update and then wanders between 0.8 % and 1.5 % (once 20 %) over 50 rounds; Newton's
-//! method on the secondary residuals with the slack lengths following the pose stalls at a
-//! 136 N residual on `knee_ty_r`. Our reading: with every bundle held at one strain the
-//! ligaments pull with fixed forces and lose their stiffness, and no pose balances them
-//! against contact. The result says whether the tolerance was met; it is never assumed.
+//! first update and then wanders between 0.8 % and 1.5 % (once 15-20 %) over 50 rounds;
+//! Newton's method on the secondary residuals with the slack lengths following the pose (tried,
+//! not kept) stalls at a 136-160 N residual on `knee_ty_r`. Our reading: with every bundle
+//! held at one strain the ligaments pull with fixed forces and lose their stiffness, and no
+//! pose balances them against contact. The result says whether the tolerance was met; it is never assumed.
 //! [`apply_slack_lengths`] writes the new values into a [`Model`].
 
 use std::time::Instant;
