@@ -3,7 +3,8 @@
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
 //! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
 //! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact), and a COMAK-class
-//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame).
+//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame), and
+//! passive knee flexion with the ligament recalibration ([`passive`]).
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
 //! of arthro works in millimetres, and the conversion happens where this crate hands geometry to
