@@ -544,23 +544,20 @@ impl<'m> PassiveFlexion<'m> {
 ///
 /// # Errors
 /// [`MusculoError::InvalidInput`] when `model` does not have the recalibrated bundles at those
-/// indices (a different model).
+/// indices (a different model); the model is then left unchanged.
 pub fn apply_slack_lengths(model: &mut Model, recalibration: &Recalibration) -> Result<()> {
-    for ((&i, name), &l0) in recalibration
-        .model_index
-        .iter()
-        .zip(&recalibration.names)
-        .zip(&recalibration.slack_after)
-    {
-        match model.ligaments.get_mut(i) {
-            Some(l) if &l.name == name => l.slack_length = l0,
-            _ => {
-                return Err(MusculoError::InvalidInput(format!(
-                    "recalibration: ligament `{name}` is not ligament {i} of model `{}`",
-                    model.name
-                )));
-            }
+    let r = recalibration;
+    // Checked whole before anything is written.
+    for (&i, name) in r.model_index.iter().zip(&r.names) {
+        if model.ligaments.get(i).is_none_or(|l| &l.name != name) {
+            return Err(MusculoError::InvalidInput(format!(
+                "recalibration: ligament `{name}` is not ligament {i} of model `{}`",
+                model.name
+            )));
         }
+    }
+    for (&i, &l0) in r.model_index.iter().zip(&r.slack_after) {
+        model.ligaments[i].slack_length = l0;
     }
     Ok(())
 }

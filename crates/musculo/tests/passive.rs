@@ -262,3 +262,69 @@ fn recalibration_that_misses_its_tolerance_says_so() {
     assert_eq!(recal.converged, worst <= options.tolerance);
     assert!(!recal.converged, "{:?}", recal.history);
 }
+
+#[test]
+fn recalibration_of_named_bundles_keeps_the_others() {
+    let Some(mut model) = lenhart() else { return };
+    let options = RecalibrationOptions {
+        bundles: vec!["MCLs".into(), "LCL".into()],
+        ..RecalibrationOptions::default()
+    };
+    let mut tool = PassiveFlexion::new(&model, PassiveFlexionOptions::default()).unwrap();
+    let recal = tool.recalibrate(options).unwrap();
+    for k in 0..recal.names.len() {
+        let named = recal.names[k].starts_with("MCLs") || recal.names[k].starts_with("LCL");
+        assert_eq!(recal.recalibrated[k], named, "{}", recal.names[k]);
+        if !named {
+            assert_eq!(recal.slack_after[k], recal.slack_before[k]);
+        } else {
+            assert_ne!(recal.slack_after[k], recal.slack_before[k]);
+        }
+    }
+    assert_eq!(recal.recalibrated.iter().filter(|r| **r).count(), 10);
+    // A model whose ligament list differs is refused, not silently mismatched.
+    let mut other = model.clone();
+    other.ligaments.swap(0, 1);
+    assert!(apply_slack_lengths(&mut other, &recal).is_err());
+    apply_slack_lengths(&mut model, &recal).unwrap();
+    // No bundle named: an error naming the prefixes.
+    let mut tool = PassiveFlexion::new(&model, PassiveFlexionOptions::default()).unwrap();
+    let e = tool
+        .recalibrate(RecalibrationOptions {
+            bundles: vec!["XYZ".into()],
+            ..RecalibrationOptions::default()
+        })
+        .unwrap_err();
+    assert!(e.to_string().contains("XYZ"), "{e}");
+}
+
+#[test]
+fn bad_sweeps_and_names_are_refused() {
+    let Some(model) = lenhart() else { return };
+    let bad = |o: PassiveFlexionOptions| PassiveFlexion::new(&model, o).unwrap_err().to_string();
+    let d = PassiveFlexionOptions::default;
+    assert!(bad(PassiveFlexionOptions { step: 0.0, ..d() }).contains("must increase"));
+    assert!(bad(PassiveFlexionOptions { stop: -0.1, ..d() }).contains("must increase"));
+    assert!(
+        bad(PassiveFlexionOptions {
+            start: f64::NAN,
+            ..d()
+        })
+        .contains("must increase")
+    );
+    let e = bad(PassiveFlexionOptions {
+        flexion_coordinate: "knee_flx".into(),
+        ..d()
+    });
+    assert!(e.contains("knee_flx"), "{e}");
+    let e = bad(PassiveFlexionOptions {
+        flexion_coordinate: "knee_add_r".into(),
+        ..d()
+    });
+    assert!(e.contains("both the swept and a secondary"), "{e}");
+    let e = bad(PassiveFlexionOptions {
+        muscle_activation: 1.5,
+        ..d()
+    });
+    assert!(e.contains("muscle activation"), "{e}");
+}
