@@ -47,13 +47,18 @@
 //! lengths, whose strains are reported. By default this is one pass. With
 //! [`RecalibrationOptions::max_iterations`] above 1 the settle and update repeat until the
 //! largest `|strain - target|` at the settled pose is below [`RecalibrationOptions::tolerance`].
-//! On lenhart2015 that iteration does not converge: measured, with all 76 bundles or with the
-//! 53 non-cruciate ones, the largest strain error falls from 20.6 % to 1.9 % (1.2 %) after the
-//! first update and then wanders between 0.8 % and 1.5 % (once 15-20 %) over 50 rounds;
-//! Newton's method on the secondary residuals with the slack lengths following the pose (tried,
-//! not kept) stalls at a 136-160 N residual on `knee_ty_r`. Our reading: with every bundle
-//! held at one strain the ligaments pull with fixed forces and lose their stiffness, and no
-//! pose balances them against contact. The result says whether the tolerance was met; it is never assumed.
+//! Whether that iteration converges depends on the bundles. A bundle that carries a load set
+//! elsewhere cannot be recalibrated so: the patellar tendon carries the quadriceps' pull (the
+//! muscles at 2 %) through the patella, so its strain at equilibrium is the one at which its
+//! force balances that pull, whatever its slack length. Measured on lenhart2015: with the
+//! collaterals, capsule, posterolateral corner, iliotibial band and retinacula (48 bundles;
+//! neither cruciates nor patellar tendon) the largest strain error falls from 20.6 % to below
+//! 0.01 % in 20 updates (a factor of about 0.8 per update); with the cruciates as well, by about
+//! 0.95 per update (0.08 % after 40); with the patellar tendon among them (all 76, or the 54
+//! non-cruciate bundles) it does not converge: after the first update it stays between 0.8 % and
+//! 1.5 % (once 15-20 %) over 50 updates, largest on the tendon's bundles. Newton's method on the
+//! secondary residuals with the slack lengths following the pose (tried, not kept) stalls there
+//! too. The result says whether the tolerance was met; it is never assumed.
 //! [`apply_slack_lengths`] writes the new values into a [`Model`].
 
 use std::time::Instant;

@@ -328,3 +328,68 @@ fn bad_sweeps_and_names_are_refused() {
     });
     assert!(e.contains("muscle activation"), "{e}");
 }
+
+#[test]
+fn iterated_recalibration_of_the_collaterals_capsule_and_retinacula_converges() {
+    let Some(mut model) = lenhart() else { return };
+    // Every bundle but the cruciates (which a cruciate-sacrificing knee lacks) and the
+    // patellar tendon (whose strain the quadriceps' pull sets, whatever its slack length).
+    let options = RecalibrationOptions {
+        bundles: ["MCL", "LCL", "PFL", "pCAP", "ITB", "lPFL", "mPFL"]
+            .map(String::from)
+            .to_vec(),
+        max_iterations: 50,
+        ..RecalibrationOptions::default()
+    };
+    let recal = {
+        let mut tool = PassiveFlexion::new(&model, PassiveFlexionOptions::default()).unwrap();
+        tool.recalibrate(options.clone()).unwrap()
+    };
+    assert!(recal.converged, "{:?}", recal.history);
+    assert!(recal.iterations < 50);
+    assert_eq!(
+        recal.recalibrated.iter().filter(|r| **r).count(),
+        76 - 22 - 6
+    );
+    // Independently: each recalibrated bundle's path length at the reported settled pose
+    // against the slack length written into the model.
+    apply_slack_lengths(&mut model, &recal).unwrap();
+    let kin = Kinematics::new(&model, &recal.extension.q).unwrap();
+    for ((&i, name), _) in recal
+        .model_index
+        .iter()
+        .zip(&recal.names)
+        .zip(&recal.recalibrated)
+        .filter(|(_, r)| **r)
+    {
+        let lig = &model.ligaments[i];
+        let length = evaluate(&kin, &model.paths[lig.path], &OpenSimWrapping).length;
+        let strain = (length - lig.slack_length) / lig.slack_length;
+        assert!(
+            (strain - options.target_strain).abs() <= options.tolerance,
+            "{name}: strain {strain}"
+        );
+    }
+    // And the recalibrated model, built afresh, settles there with the same strains.
+    let mut tool = PassiveFlexion::new(&model, PassiveFlexionOptions::default()).unwrap();
+    let start = tool.initial_secondary();
+    let f = tool.settle_at(0.0, &start).unwrap();
+    assert!(f.converged);
+    for ((b, _), name) in f
+        .ligaments
+        .iter()
+        .zip(&recal.recalibrated)
+        .zip(&recal.names)
+        .filter(|((_, r), _)| **r)
+    {
+        assert!(
+            (b.strain - options.target_strain).abs() <= options.tolerance,
+            "{name}: {}",
+            b.strain
+        );
+    }
+    println!(
+        "{} updates, largest |strain - 2 %| per settle {:?}",
+        recal.iterations, recal.history
+    );
+}
