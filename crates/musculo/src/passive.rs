@@ -20,7 +20,7 @@
 //! iterations and the patella flexes 0.75 deg per degree of knee flexion.
 //!
 //! The residuals and their secondary Jacobian are COMAK's ([`crate::comak`]: the same
-//! evaluator with no muscles and no reserves), and the Newton iteration is COMAK's settle step
+//! evaluator without reserves, external loads or COMAK's damping), and the Newton iteration is COMAK's settle step
 //! (trust region 0.05 rad or 2 mm per step, backtracking on the residual's norm). An angle is
 //! converged when the largest secondary generalized-force residual is below
 //! [`PassiveFlexionOptions::force_tolerance`] and the largest Newton step below
@@ -54,11 +54,11 @@
 //! collaterals, capsule, posterolateral corner, iliotibial band and retinacula (48 bundles;
 //! neither cruciates nor patellar tendon) the largest strain error falls from 20.6 % to below
 //! 0.01 % in 20 updates (a factor of about 0.8 per update); with the cruciates as well, by about
-//! 0.95 per update (0.08 % after 40); with the patellar tendon among them (all 76, or the 54
+//! 0.93 per update (0.08 % after 40); with the patellar tendon among them (all 76, or the 54
 //! non-cruciate bundles) it does not converge: after the first update it stays between 0.8 % and
-//! 1.5 % (once 15-20 %) over 50 updates, largest on the tendon's bundles. Newton's method on the
-//! secondary residuals with the slack lengths following the pose (tried, not kept) stalls there
-//! too. The result says whether the tolerance was met; it is never assumed.
+//! 1.5 % (once 15-20 %) over 50 updates, largest on the tendon's bundles (in a damped run).
+//! Newton's method on the secondary residuals with the slack lengths following the pose
+//! (tried, not kept) stalls there too. The result says whether the tolerance was met; it is never assumed.
 //! [`apply_slack_lengths`] writes the new values into a [`Model`].
 
 use std::time::Instant;
