@@ -3,7 +3,8 @@
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
 //! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
 //! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact), and a COMAK-class
-//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame), and the
+//! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame),
+//! passive knee flexion with the ligament recalibration ([`passive`]), and the
 //! total-knee-replacement version of a native model ([`tka`], written with the `.osim` editor
 //! [`osim::write`]).
 //!
@@ -45,6 +46,7 @@ pub mod inverse_dynamics;
 pub mod model;
 pub mod muscle_curves;
 pub mod osim;
+pub mod passive;
 pub mod tka;
 
 pub use error::{MusculoError, Result};

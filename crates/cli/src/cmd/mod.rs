@@ -8,6 +8,7 @@ pub mod ligament;
 pub mod mesh;
 pub mod model;
 pub mod model_tka;
+pub mod passive_flexion;
 pub mod pressure_map;
 pub mod psd;
 pub mod simulate;
