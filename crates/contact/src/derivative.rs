@@ -27,24 +27,32 @@
 //! to first order in the angle between the two surfaces, small in a well-meshed contact. A solver should take its
 //! residual from the wrench (`Q = J^T W`) and may use the energy for line searches.
 //!
+//! The same derivation holds for any velocity field of the femur: with a twist `(omega, v)`
+//! of the femur relative to the tibia (tibial frame, about the tibial origin), `u = omega x y + v`
+//! ([`ContactModel::evaluate_with_twist_derivative`], the form a caller with its own kinematics
+//! chains, as the cartilage pair's derivative ([`crate::cartilage`]) is).
+//!
 //! The derivative is that of the piecewise-smooth wrench between element-switch events
 //! (elements entering or leaving contact, a ray crossing a femoral edge); at those events the
 //! wrench has kinks of the size of one element's contribution.
 
-use arthro_geometry::{Dof, JointCoordinates};
-use nalgebra::{Matrix6, Vector6};
+use arthro_geometry::{Dof, JointCoordinates, JointJacobian, Pose};
+use nalgebra::{Matrix6, Vector3, Vector6};
 
 use crate::ContactError;
-use crate::evaluate::{ContactCache, ContactModel, ContactResult};
+use crate::evaluate::{ContactCache, ContactModel, ContactResult, ElementState, ElementStatus};
 use crate::law::PressureLaw;
 
-/// The derivative of the contact wrench and energy with respect to the joint coordinates.
+/// The derivative of the contact wrench and energy with respect to six pose variables: the
+/// joint coordinates ([`ContactModel::evaluate_with_derivative`]) or a twist of the femur
+/// ([`ContactModel::evaluate_with_twist_derivative`]).
 ///
 /// With friction ([`crate::friction`]) the wrench derivative includes the friction forces';
 /// the energy gradient stays that of the elastic energy.
 ///
-/// Columns follow [`Dof::ALL`] (`FE, AA, IE, ML, AP, SI`), per radian for rotations and per
-/// millimetre for translations.
+/// Columns: for the joint coordinates [`Dof::ALL`] (`FE, AA, IE, ML, AP, SI`), per radian for
+/// rotations and per millimetre for translations; for the twist `(omega_x, omega_y, omega_z,
+/// v_x, v_y, v_z)`, per radian and per millimetre.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct WrenchDerivative {
     /// Rows `F_x, F_y, F_z` (N per unit) and `M_x, M_y, M_z` about the tibial origin
@@ -52,6 +60,34 @@ pub struct WrenchDerivative {
     pub wrench: Matrix6<f64>,
     /// `dE/dq_i` of the total elastic energy (N*mm per unit).
     pub energy_gradient: Vector6<f64>,
+}
+
+/// Six velocity fields of the femur: the velocity (tibial frame, mm per unit) of the femoral
+/// material point at `x` (tibial frame, mm) per unit of variable `k` (0..6).
+pub(crate) trait VelocityBasis {
+    fn point_velocity(&self, k: usize, x: &Vector3<f64>) -> Vector3<f64>;
+}
+
+/// The joint coordinates in [`Dof::ALL`] order.
+impl VelocityBasis for JointJacobian {
+    #[inline]
+    fn point_velocity(&self, k: usize, x: &Vector3<f64>) -> Vector3<f64> {
+        JointJacobian::point_velocity(self, Dof::ALL[k], x)
+    }
+}
+
+/// A twist `(omega, v)` of the femur about the tibial origin: `u = omega x x + v`.
+pub(crate) struct TibialTwist;
+
+impl VelocityBasis for TibialTwist {
+    #[inline]
+    fn point_velocity(&self, k: usize, x: &Vector3<f64>) -> Vector3<f64> {
+        if k < 3 {
+            Vector3::ith(k, 1.0).cross(x)
+        } else {
+            Vector3::ith(k - 3, 1.0)
+        }
+    }
 }
 
 impl<L: PressureLaw> ContactModel<L> {
@@ -65,38 +101,67 @@ impl<L: PressureLaw> ContactModel<L> {
         q: &JointCoordinates,
         cache: &mut ContactCache,
     ) -> Result<(ContactResult, WrenchDerivative), ContactError> {
-        let pose = q.to_pose();
-        let states = self.element_pass(&pose, cache)?;
+        self.with_derivative(&q.to_pose(), cache, &q.jacobian())
+    }
+
+    /// Evaluates the contact with the femur at `pose` (femoral frame to tibial frame, mm) and
+    /// the analytic derivative of its wrench and energy with respect to a twist
+    /// `(omega, v)` of the femur relative to the tibia (tibial frame, about the tibial origin:
+    /// a femoral point at `x` moves with `omega x x + v`), per radian and per millimetre. For a
+    /// caller whose poses come from its own kinematics (an OpenSim model), which chains this
+    /// with its twist Jacobian; exact, as [`ContactModel::evaluate_with_derivative`] is.
+    ///
+    /// ```
+    /// use arthro_contact::{ContactModel, FemoralSurface, InsertLayer, LinearLaw, Thickness};
+    /// use arthro_geometry::primitives::{plane_patch, sphere_cap};
+    /// use arthro_geometry::{CapSize, Facing, PlanePatch, SphereCap};
+    /// use nalgebra::{Isometry3, Point3, Vector3};
+    ///
+    /// let insert = plane_patch(
+    ///     &PlanePatch { centre: Point3::origin(), normal: Vector3::z(), half_extents: [6.0, 6.0] },
+    ///     0.5,
+    /// )
+    /// .unwrap();
+    /// let cap = SphereCap {
+    ///     centre: Point3::new(0.0, 0.0, 30.0),
+    ///     radius: 30.0,
+    ///     pole: -Vector3::z(),
+    ///     size: CapSize::PlanarRadius(6.0),
+    /// };
+    /// let model = ContactModel::new(
+    ///     InsertLayer::new(&insert, Thickness::Uniform(8.0)).unwrap(),
+    ///     FemoralSurface::new(&sphere_cap(&cap, 0.5, Facing::Outward).unwrap()).unwrap(),
+    ///     LinearLaw::new(463.0, 0.46).unwrap(),
+    /// );
+    /// let pose = Isometry3::translation(0.0, 0.0, -0.1);
+    /// let (r, d) = model.evaluate_with_twist_derivative(&pose, &mut model.new_cache()).unwrap();
+    /// assert!(r.wrench.force.z < 0.0);
+    /// // The femur moving down (v_z < 0) pushes harder: dF_z / dv_z > 0.
+    /// assert!(d.wrench[(2, 5)] > 0.0);
+    /// ```
+    ///
+    /// # Errors
+    /// As [`ContactModel::evaluate`].
+    pub fn evaluate_with_twist_derivative(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+    ) -> Result<(ContactResult, WrenchDerivative), ContactError> {
+        self.with_derivative(pose, cache, &TibialTwist)
+    }
+
+    fn with_derivative<V: VelocityBasis>(
+        &self,
+        pose: &Pose,
+        cache: &mut ContactCache,
+        jac: &V,
+    ) -> Result<(ContactResult, WrenchDerivative), ContactError> {
+        let states = self.element_pass(pose, cache)?;
         let mut result = self.reduce(&states);
-        let jac = q.jacobian();
-        let layer = self.layer();
-        let mut wrench = Matrix6::zeros();
-        let mut energy_gradient = Vector6::zeros();
-        for (e, s) in states.iter().enumerate() {
-            if s.status != crate::evaluate::ElementStatus::InContact {
-                continue;
-            }
-            let c = layer.centroid(e);
-            let n = layer.normal(e);
-            let a = layer.area(e);
-            let m = s.hit_normal;
-            let mn = m.dot(&n);
-            let y = c - n * s.depth;
-            for dof in Dof::ALL {
-                let i = dof.index();
-                let dd = -m.dot(&jac.point_velocity(dof, &y)) / mn;
-                let df = n * (-a * s.law.stiffness * dd);
-                let dm = c.cross(&df);
-                for k in 0..3 {
-                    wrench[(k, i)] += df[k];
-                    wrench[(k + 3, i)] += dm[k];
-                }
-                energy_gradient[i] += a * s.law.pressure * dd;
-            }
-        }
+        let (mut wrench, energy_gradient) = self.normal_derivative(&states, jac);
         if let (true, Some(anchors)) = (self.friction().is_active(), &cache.friction_anchors) {
             // Regularised Coulomb friction (crate::friction): its wrench and wrench derivative.
-            let f = self.friction_pass(&pose, anchors, &states, Some(&jac));
+            let f = self.friction_pass(pose, anchors, &states, Some(jac));
             f.add_to(&mut result);
             wrench += f.derivative;
         }
@@ -107,5 +172,38 @@ impl<L: PressureLaw> ContactModel<L> {
                 energy_gradient,
             },
         ))
+    }
+
+    /// The derivative of the normal (frictionless) wrench and of the energy.
+    fn normal_derivative<V: VelocityBasis>(
+        &self,
+        states: &[ElementState],
+        jac: &V,
+    ) -> (Matrix6<f64>, Vector6<f64>) {
+        let layer = self.layer();
+        let mut wrench = Matrix6::zeros();
+        let mut energy_gradient = Vector6::zeros();
+        for (e, s) in states.iter().enumerate() {
+            if s.status != ElementStatus::InContact {
+                continue;
+            }
+            let c = layer.centroid(e);
+            let n = layer.normal(e);
+            let a = layer.area(e);
+            let m = s.hit_normal;
+            let mn = m.dot(&n);
+            let y = c - n * s.depth;
+            for i in 0..6 {
+                let dd = -m.dot(&jac.point_velocity(i, &y)) / mn;
+                let df = n * (-a * s.law.stiffness * dd);
+                let dm = c.cross(&df);
+                for k in 0..3 {
+                    wrench[(k, i)] += df[k];
+                    wrench[(k + 3, i)] += dm[k];
+                }
+                energy_gradient[i] += a * s.law.pressure * dd;
+            }
+        }
+        (wrench, energy_gradient)
     }
 }

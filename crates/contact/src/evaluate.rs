@@ -24,11 +24,12 @@
 //! The sums run over the elements in index order whatever the thread count, so results are
 //! bit-for-bit identical in serial and parallel runs.
 
-use arthro_geometry::{Dof, Implant, JointJacobian, Pose, ToPose, Wrench};
+use arthro_geometry::{Implant, Pose, ToPose, Wrench};
 use nalgebra::{Matrix3, Matrix6, Point3, Vector3};
 use rayon::prelude::*;
 
 use crate::ContactError;
+use crate::derivative::VelocityBasis;
 use crate::friction::Friction;
 use crate::law::{LawPoint, LawVisitor, PressureLaw};
 use crate::layer::InsertLayer;
@@ -409,7 +410,9 @@ impl<L: PressureLaw> ContactModel<L> {
         let states = self.element_pass(&pose, cache)?;
         let mut result = self.reduce(&states);
         if let (true, Some(anchors)) = (self.friction.is_active(), &cache.friction_anchors) {
-            let f = self.friction_pass(&pose, anchors, &states, None);
+            let f = self.friction_pass::<arthro_geometry::JointJacobian>(
+                &pose, anchors, &states, None,
+            );
             f.add_to(&mut result);
         }
         Ok(result)
@@ -493,13 +496,14 @@ impl<L: PressureLaw> ContactModel<L> {
     }
 
     /// The friction forces of the elements in contact (module [`crate::friction`]), in index
-    /// order; with `jac`, also their wrench derivative with respect to the joint coordinates.
-    pub(crate) fn friction_pass(
+    /// order; with `jac`, also their wrench derivative with respect to the six variables of
+    /// the velocity basis (the joint coordinates, or a twist of the femur).
+    pub(crate) fn friction_pass<V: VelocityBasis>(
         &self,
         pose: &Pose,
         anchors: &[Vector3<f64>],
         states: &[ElementState],
-        jac: Option<&JointJacobian>,
+        jac: Option<&V>,
     ) -> FrictionSums {
         let fr = &self.friction;
         let mu = fr.mu();
@@ -527,10 +531,9 @@ impl<L: PressureLaw> ContactModel<L> {
                 let m = s.hit_normal;
                 let mn = m.dot(&n);
                 let y = c - n * s.depth;
-                for dof in Dof::ALL {
-                    let k = dof.index();
-                    let dd = -m.dot(&jac.point_velocity(dof, &y)) / mn;
-                    let u = jac.point_velocity(dof, &x);
+                for k in 0..6 {
+                    let dd = -m.dot(&jac.point_velocity(k, &y)) / mn;
+                    let u = jac.point_velocity(k, &x);
                     let ds = u - n * n.dot(&u);
                     let df = (slip * (s.law.stiffness * dd * gain)
                         + fr.direction_derivative(&slip, &ds) * p)
@@ -779,7 +782,7 @@ pub(crate) struct FrictionSums {
     pub moment: Vector3<f64>,
     pub potential: f64,
     pub dissipation: f64,
-    /// Rows `F, M`, columns `Dof::ALL` (zero unless asked for).
+    /// Rows `F, M`, columns the velocity basis's six variables (zero unless asked for).
     pub derivative: Matrix6<f64>,
 }
 

@@ -96,3 +96,72 @@ fn wrench_derivative_matches_finite_differences_fregly_law_in_dish() {
     );
     check(&model, generic_pose());
 }
+
+/// The twist derivative (femur twist about the tibial origin) against central differences of
+/// the wrench under poses `exp(+-h xi) * pose` for each unit twist, and chained with the joint
+/// Jacobian (`omega_i`, `v_i - omega_i x p` about the tibial origin) against the coordinate
+/// derivative: both routes are exact, so they agree to rounding.
+#[test]
+fn twist_derivative_matches_finite_differences_and_the_coordinate_derivative() {
+    use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
+    let model = linear_model(&flat_insert(7.0, 0.5), &sphere_femur(30.0, 9.0, 0.25), 8.0);
+    let q = generic_pose();
+    let pose = q.to_pose();
+    let (_, d) = model
+        .evaluate_with_twist_derivative(&pose, &mut model.new_cache())
+        .unwrap();
+    let (_, dq) = model
+        .evaluate_with_derivative(&q, &mut model.new_cache())
+        .unwrap();
+    let wrench_at = |p: &Isometry3<f64>| {
+        let r = model.evaluate(p, &mut model.new_cache()).unwrap();
+        Vector6::new(
+            r.wrench.force.x,
+            r.wrench.force.y,
+            r.wrench.force.z,
+            r.wrench.moment.x,
+            r.wrench.moment.y,
+            r.wrench.moment.z,
+        )
+    };
+    // A point x moves to R(h w) x + h v + O(h^2): the twist's first-order motion about the
+    // tibial origin (the rotation applied after the pose, in the tibial frame).
+    let moved = |k: usize, h: f64| {
+        let (w, v) = if k < 3 {
+            (Vector3::ith(k, h), Vector3::zeros())
+        } else {
+            (Vector3::zeros(), Vector3::ith(k - 3, h))
+        };
+        Isometry3::from_parts(Translation3::from(v), UnitQuaternion::from_scaled_axis(w)) * pose
+    };
+    let scale = d.wrench.norm();
+    for k in 0..6 {
+        // Step and tolerance as in `check` above.
+        let step = 1e-6;
+        let fd = (wrench_at(&moved(k, step)) - wrench_at(&moved(k, -step))) / (2.0 * step);
+        let an = d.wrench.column(k).into_owned();
+        assert!(
+            (fd - an).norm() < 1e-6 * scale,
+            "twist column {k}: analytic {an:?} vs fd {fd:?}"
+        );
+    }
+    let jac = q.jacobian();
+    for dof in Dof::ALL {
+        let i = dof.index();
+        let w = jac.angular[i];
+        let v = jac.linear[i] - w.cross(&jac.origin);
+        let tw = Vector6::new(w.x, w.y, w.z, v.x, v.y, v.z);
+        let chained = d.wrench * tw;
+        let scale = scale * tw.norm();
+        let direct = dq.wrench.column(i).into_owned();
+        assert!(
+            (chained - direct).norm() < 1e-12 * scale,
+            "{}: chained {chained:?} vs coordinate derivative {direct:?}",
+            dof.name()
+        );
+        // Rounding of six-term sums of O(|grad| |tw|) products (|tw| up to ~40 mm here).
+        let ge = d.energy_gradient.dot(&tw);
+        let bound = 1e-12 * d.energy_gradient.norm() * tw.norm();
+        assert!((ge - dq.energy_gradient[i]).abs() < bound, "{}", dof.name());
+    }
+}
