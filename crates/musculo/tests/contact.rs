@@ -58,7 +58,8 @@ fn walking_trial_contact_forces() {
     assert_eq!(pf.casting_mesh, "patella_cartilage");
     // The properties as the model sets them (mm, MPa), constant thickness.
     for pair in [&tf, &pf] {
-        for m in [pair.pair().casting(), pair.pair().target()] {
+        let cartilage = pair.cartilage().unwrap();
+        for m in [cartilage.casting(), cartilage.target()] {
             assert!((0..m.len()).all(|i| (m.thickness(i) - 3.0).abs() < 1e-12));
             assert!((m.elastic_modulus() - 10.0).abs() < 1e-12);
             assert!((m.poisson_ratio() - 0.45).abs() < 1e-15);
@@ -75,7 +76,7 @@ fn walking_trial_contact_forces() {
         let kin = Kinematics::new(&model, &q).unwrap();
         for pair in [&tf, &pf] {
             let f = pair.evaluate(&kin, &mut pair.new_cache()).unwrap();
-            let r = &f.in_casting_frame;
+            let r = f.in_casting_frame.detail.cartilage().unwrap();
             println!(
                 "t {t:.2} s {}: |F| {:8.1} N ({:.2} BW), area {:6.1} mm^2, peak {:5.2} MPa, {} triangles",
                 pair.name,
@@ -87,7 +88,7 @@ fn walking_trial_contact_forces() {
             );
             // The total is the sum of p A over the contacting triangles.
             let sum: f64 = (0..r.pressure.len())
-                .map(|i| r.pressure[i] * pair.pair().casting().area(i))
+                .map(|i| r.pressure[i] * pair.cartilage().unwrap().casting().area(i))
                 .sum();
             assert!(r.force.norm() <= sum * (1.0 + 1e-12));
             assert!(r.force.norm() > 0.5 * sum);
@@ -164,7 +165,7 @@ fn variable_thickness_comes_from_the_bone_meshes() {
         m.use_variable_thickness = true;
     }
     let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
-    let c = tf.pair().casting();
+    let c = tf.cartilage().unwrap().casting();
     let h: Vec<f64> = (0..c.len()).map(|i| c.thickness(i)).collect();
     let mean = h.iter().sum::<f64>() / h.len() as f64;
     println!(

@@ -17,10 +17,15 @@ use crate::ContactError;
 /// let p = law.evaluate(0.1, 6.0).unwrap();
 /// assert!((p.pressure - law.foundation_modulus() * 0.1 / 6.0).abs() < 1e-12);
 /// assert!(law.evaluate(6.0, 6.0).is_err()); // fully compressed
+/// // OpenSim-JAM's foundation has a value at every depth.
+/// let jam = law.without_thickness_bound();
+/// let p = jam.evaluate(7.0, 6.0).unwrap();
+/// assert!((p.pressure - law.foundation_modulus() * 7.0 / 6.0).abs() < 1e-9);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LinearLaw {
     k: f64,
+    bounded: bool,
 }
 
 impl LinearLaw {
@@ -31,7 +36,27 @@ impl LinearLaw {
     pub fn new(youngs_modulus: f64, poisson_ratio: f64) -> Result<Self, ContactError> {
         Ok(Self {
             k: foundation_modulus(youngs_modulus, poisson_ratio)?,
+            bounded: true,
         })
+    }
+
+    /// The same law without the thickness bound: `p = K d / h` at every depth, `d >= h`
+    /// included, as OpenSim-JAM's `Smith2018ArticularContactForce` evaluates its linear
+    /// foundation (it does not bound the proximity by the thickness). arthro-musculo's
+    /// rigid-on-layer pairs use it, so that they keep the semantics of the model they read
+    /// (a sliver triangle of a mesh, whose ray meets the other surface far away, contributes
+    /// its small force instead of failing the evaluation).
+    pub fn without_thickness_bound(self) -> Self {
+        Self {
+            bounded: false,
+            ..self
+        }
+    }
+
+    /// Whether depths `d >= h` are refused ([`ContactError::Overclosed`]); true unless made
+    /// by [`LinearLaw::without_thickness_bound`].
+    pub fn is_bounded(&self) -> bool {
+        self.bounded
     }
 
     /// The foundation modulus `K` (MPa).
@@ -45,7 +70,7 @@ impl PressureLaw for LinearLaw {
         if depth <= 0.0 {
             return Ok(LawPoint::default());
         }
-        if depth >= thickness {
+        if self.bounded && depth >= thickness {
             return Err(ContactError::Overclosed { depth, thickness });
         }
         let s = self.k / thickness;

@@ -23,14 +23,13 @@
 
 use nalgebra::DMatrix;
 
-use crate::contact::{ArticularContactForces, ArticularContactModel};
+use crate::contact::{ArticularContactCache, ArticularContactForces, ArticularContactModel};
 use crate::error::Result;
 use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::generalized_forces;
 use crate::kinematics::Kinematics;
 use crate::model::Model;
 use crate::path::{OpenSimWrapping, length_and_moment_arms};
-use arthro_contact::cartilage::CartilageCache;
 use arthro_scenarios::BlankevoortLaw;
 
 /// Central-difference step of the secondary coordinates (rad, or m for translations).
@@ -235,7 +234,7 @@ impl Evaluator<'_> {
         &self,
         st: &FrameState,
         s: &[f64],
-        caches: &mut [CartilageCache],
+        caches: &mut [ArticularContactCache],
         derivative: bool,
     ) -> Result<Geometry> {
         let (kin, mut g) = self.paths_and_dynamics(st, s)?;

@@ -63,12 +63,11 @@ mod qp;
 use std::path::Path;
 use std::time::Instant;
 
-use arthro_contact::cartilage::CartilageCache;
 use nalgebra::{DMatrix, Vector3};
 use roxmltree::Document;
 
 use crate::comak_settings::ComakSettings;
-use crate::contact::{ArticularContactForces, ArticularContactModel};
+use crate::contact::{ArticularContactCache, ArticularContactForces, ArticularContactModel};
 use crate::error::{MusculoError, Result};
 use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::{ProcessedCoordinates, process_coordinates};
@@ -278,10 +277,11 @@ pub struct ContactSummary {
     pub name: String,
     /// Total force on the casting mesh (tibia, patella), its frame, N.
     pub force: Vector3<f64>,
-    /// The share of the triangles with centroid `z < 0` in the casting frame (medial for a
-    /// right knee, whose frames have `z` lateral), N.
+    /// The share of the elements with centroid `z < 0` in the casting frame (medial for a
+    /// right knee, whose frames have `z` lateral), N: casting triangles of a cartilage pair,
+    /// layer triangles of a rigid-on-layer pair.
     pub medial_force: Vector3<f64>,
-    /// The share of the triangles with centroid `z >= 0` (lateral for a right knee), N.
+    /// The share of the elements with centroid `z >= 0` (lateral for a right knee), N.
     pub lateral_force: Vector3<f64>,
     /// Centre of pressure in the casting frame, m (`None` without contact).
     pub centre_of_pressure: Option<Vector3<f64>>,
@@ -293,29 +293,11 @@ pub struct ContactSummary {
 
 fn summarize_contact(pair: &ArticularContactModel, f: &ArticularContactForces) -> ContactSummary {
     let r = &f.in_casting_frame;
-    let mesh = pair.pair().casting();
-    let (mut med, mut lat) = (Vector3::zeros(), Vector3::zeros());
-    for i in 0..r.pressure.len() {
-        if r.pressure[i] <= 0.0 {
-            continue;
-        }
-        let fi = mesh.normal(i) * (r.pressure[i] * mesh.area(i));
-        if mesh.centroid(i).z < 0.0 {
-            med += fi;
-        } else {
-            lat += fi;
-        }
-    }
-    // The per-triangle force's sign: the one under which the parts add up to the total.
-    if (med + lat).dot(&r.force) < 0.0 {
-        med = -med;
-        lat = -lat;
-    }
     ContactSummary {
         name: pair.name.clone(),
         force: r.force,
-        medial_force: med,
-        lateral_force: lat,
+        medial_force: r.medial_force,
+        lateral_force: r.lateral_force,
         centre_of_pressure: r.centre_of_pressure.map(|p| p / 1000.0),
         peak_pressure: r.peak_pressure * 1e6,
         area: r.contact_area * 1e-6,
@@ -393,7 +375,7 @@ pub struct ComakProblem<'m> {
     settle_threshold: f64,
     settle: bool,
     options: ComakOptions,
-    contact_caches: Vec<CartilageCache>,
+    contact_caches: Vec<ArticularContactCache>,
 }
 
 /// The iterate of the SQP.
@@ -1072,7 +1054,7 @@ impl<'m> ComakProblem<'m> {
     ) -> Result<DMatrix<f64>> {
         let st = self.state(k, s_prev, true);
         let s: Vec<f64> = self.ev.secondary.iter().map(|&c| sol.q[c]).collect();
-        let mut caches: Vec<CartilageCache> =
+        let mut caches: Vec<ArticularContactCache> =
             self.ev.contacts.iter().map(|c| c.new_cache()).collect();
         let g = self.ev.geometry(&st, &s, &mut caches, true)?;
         self.ev.secondary_jacobian(&st, &s, &sol.activations, &g)
