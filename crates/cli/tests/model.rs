@@ -199,3 +199,62 @@ fn info_lists_wrap_torus_and_coordinate_coupler_as_not_understood() {
         "{section}"
     );
 }
+
+/// `model info` says each contact pair's kind and why: OpenSim-JAM's CAMS-Knee contact model
+/// (project copy in arthro-musculo's `data/cams-innex/`) as shipped is lumped, so cartilage on
+/// cartilage; with the TKA convention (femoral component 210 GPa, layered formula) rigid on
+/// layer, by the modulus ratio 210000 / 463.
+#[test]
+fn info_says_each_contact_pairs_kind_and_why() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../musculo/data/cams-innex");
+    let text = std::fs::read_to_string(dir.join("cams_Mplus_right_contact.osim")).unwrap();
+    let abs = |f: &str| dir.join(f).canonicalize().unwrap().display().to_string();
+    let text = text
+        .replace(
+            "femur_implant_Mplus_JWI_contact.stl",
+            &abs("femur_implant_Mplus_JWI_contact.stl"),
+        )
+        .replace(
+            "tibia_inlay_JWI_contact.stl",
+            &abs("tibia_inlay_JWI_contact.stl"),
+        );
+    let femur = text.find("<Smith2018ContactMesh name=\"femur_component\">").unwrap();
+    let e = femur + text[femur..].find("<elastic_modulus>463000000<").unwrap();
+    let tka = format!(
+        "{}<elastic_modulus>210000000000<{}",
+        &text[..e],
+        &text[e + "<elastic_modulus>463000000<".len()..]
+    )
+    .replace(
+        "<use_lumped_contact_model>true</use_lumped_contact_model>",
+        "<use_lumped_contact_model>false</use_lumped_contact_model>",
+    );
+    let out_dir = std::env::temp_dir().join(format!("arthro-cli-info-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir).unwrap();
+    for (name, text, want) in [
+        ("shipped.osim", &text, "cartilage on cartilage: lumped model"),
+        (
+            "tka.osim",
+            &tka,
+            "rigid femur_component on layer tibia_inlay: layered linear, E 210000 / 463 MPa, \
+             ratio 453.6 >= 100",
+        ),
+    ] {
+        let path = out_dir.join(name);
+        std::fs::write(&path, text).unwrap();
+        let out = arthro()
+            .args(["model", "info", "--model"])
+            .arg(&path)
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let line = stdout
+            .lines()
+            .find(|l| l.trim_start().starts_with("tf_contact"))
+            .unwrap_or_else(|| panic!("{stdout}"));
+        println!("{line}");
+        assert!(line.contains("tibia_inlay (casting) on femur_component (target)"), "{line}");
+        assert!(line.contains(want), "{line}");
+    }
+}

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use arthro_data::write_storage;
+use arthro_musculo::contact::ContactClassification;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::{CoordinateTrajectory, path_tables, sto_header};
@@ -202,8 +203,10 @@ fn summary(m: &Model) -> Info {
             .map(|c| Named {
                 name: c.name.clone(),
                 detail: Some(format!(
-                    "{} (casting) on {} (target)",
-                    m.contact_meshes[c.casting_mesh].name, m.contact_meshes[c.target_mesh].name
+                    "{} (casting) on {} (target); {}",
+                    m.contact_meshes[c.casting_mesh].name,
+                    m.contact_meshes[c.target_mesh].name,
+                    ContactClassification::of(m, c).reason
                 )),
             })
             .collect(),
