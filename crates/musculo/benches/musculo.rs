@@ -2,9 +2,12 @@
 //! skipped with a message where neither is present): posing the model, all 120 paths' lengths
 //! with their moment arms about the six knee coordinates at one pose (with OpenSim wrapping),
 //! inverse dynamics of the 1.06 s walking trial (213 frames, 6 Hz low-pass), and the two
-//! cartilage contacts at one pose of the trial (files and meshes read once, outside the timing).
+//! cartilage contacts at one pose of the trial (files and meshes read once, outside the timing),
+//! and OpenSim-JAM's CAMS-Knee tibiofemoral pair with the TKA convention (`data/cams-innex/`:
+//! femoral component 210 GPa, layered formula, so rigid on layer) at a pose pressing 2000 N.
 //!
-//! Run: `cargo bench -p arthro-musculo --bench musculo`.
+//! Run: `cargo bench -p arthro-musculo --bench musculo` (the contacts alone:
+//! `-- contact`).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -158,9 +161,98 @@ fn bench_contact(c: &mut Criterion) {
                 pair.evaluate(&kin, &mut cache).expect("evaluates")
             })
         });
+        g.bench_function(format!("{name}, warm cache, with derivative"), |b| {
+            b.iter(|| {
+                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+                pair.evaluate_with_derivative(&kin, &mut cache)
+                    .expect("evaluates")
+            })
+        });
     }
     g.finish();
 }
 
-criterion_group!(benches, bench_paths, bench_contact);
+/// The CAMS-Knee pair with the TKA convention, rigid on layer: the same three measurements as
+/// [`bench_contact`] at a pose pressing the femur into the inlay with 2000 N (10 deg of
+/// flexion, the other knee coordinates slightly off their defaults, `knee_sup_r` by bisection).
+fn bench_rigid_on_layer(c: &mut Criterion) {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/cams-innex");
+    let text = std::fs::read_to_string(dir.join("cams_Mplus_right_contact.osim"))
+        .expect("the CAMS-Knee model reads");
+    let abs = |f: &str| dir.join(f).canonicalize().expect("mesh").display().to_string();
+    let text = text
+        .replace(
+            "femur_implant_Mplus_JWI_contact.stl",
+            &abs("femur_implant_Mplus_JWI_contact.stl"),
+        )
+        .replace("tibia_inlay_JWI_contact.stl", &abs("tibia_inlay_JWI_contact.stl"))
+        .replace(
+            "<use_lumped_contact_model>true</use_lumped_contact_model>",
+            "<use_lumped_contact_model>false</use_lumped_contact_model>",
+        );
+    let femur = text
+        .find("<Smith2018ContactMesh name=\"femur_component\">")
+        .expect("femur_component");
+    let old = "<elastic_modulus>463000000<";
+    let e = femur + text[femur..].find(old).expect("its modulus");
+    let text = format!(
+        "{}<elastic_modulus>210000000000<{}",
+        &text[..e],
+        &text[e + old.len()..]
+    );
+    let path = std::env::temp_dir().join(format!("arthro-bench-tka-{}.osim", std::process::id()));
+    std::fs::write(&path, text).expect("writes");
+    let model = read_model(&path).expect("the TKA copy reads");
+    let pair = ArticularContactModel::from_model(&model, "tf_contact").expect("the contact builds");
+    assert!(pair.rigid_on_layer().is_some());
+    let mut q = model.default_coordinates();
+    for (n, v) in [
+        ("knee_flex_r", 10f64.to_radians()),
+        ("knee_add_r", 0.3f64.to_radians()),
+        ("knee_rot_r", -1f64.to_radians()),
+        ("knee_lat_r", 0.5e-3),
+    ] {
+        q[model.coordinate_index(n).expect("coordinate")] = v;
+    }
+    let sup = model.coordinate_index("knee_sup_r").expect("knee_sup_r");
+    let (mut lo, mut hi) = (q[sup] - 15e-3, q[sup] + 5e-3);
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        q[sup] = mid;
+        let kin = Kinematics::new(&model, &q).expect("poses");
+        let f = pair.evaluate(&kin, &mut pair.new_cache()).expect("evaluates");
+        if f.force.norm() < 2000.0 {
+            lo = mid
+        } else {
+            hi = mid
+        }
+    }
+    q[sup] = lo;
+    let mut g = c.benchmark_group("rigid-on-layer contact");
+    let name = "CAMS tf_contact (TKA)";
+    g.bench_function(format!("{name}, fresh cache"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+            pair.evaluate(&kin, &mut pair.new_cache())
+                .expect("evaluates")
+        })
+    });
+    let mut cache = pair.new_cache();
+    g.bench_function(format!("{name}, warm cache"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+            pair.evaluate(&kin, &mut cache).expect("evaluates")
+        })
+    });
+    g.bench_function(format!("{name}, warm cache, with derivative"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
+            pair.evaluate_with_derivative(&kin, &mut cache)
+                .expect("evaluates")
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench_paths, bench_contact, bench_rigid_on_layer);
 criterion_main!(benches);
