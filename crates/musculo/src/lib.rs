@@ -1,8 +1,9 @@
 //! OpenSim musculoskeletal models in Rust: the `.osim` reader, multibody kinematics (body poses,
 //! velocities, accelerations, point Jacobians), muscle and ligament path lengths and moment arms,
 //! with OpenSim's wrapping geometry ([`wrap`]: `WrapCylinder`, `WrapEllipsoid`, `WrapSphere`),
-//! inverse dynamics, checked against OpenSim 4.6, and the model's cartilage contacts
-//! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact), and a COMAK-class
+//! inverse dynamics, checked against OpenSim 4.6, and the model's articular contacts
+//! ([`contact`], `Smith2018ArticularContactForce` through arthro-contact: cartilage on
+//! cartilage, or rigid on a layer for a total-knee pair), and a COMAK-class
 //! solver ([`comak`]: secondary coordinates, muscle activations and reserves per frame).
 //!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
