@@ -218,7 +218,9 @@ fn info_says_each_contact_pairs_kind_and_why() {
             "tibia_inlay_JWI_contact.stl",
             &abs("tibia_inlay_JWI_contact.stl"),
         );
-    let femur = text.find("<Smith2018ContactMesh name=\"femur_component\">").unwrap();
+    let femur = text
+        .find("<Smith2018ContactMesh name=\"femur_component\">")
+        .unwrap();
     let e = femur + text[femur..].find("<elastic_modulus>463000000<").unwrap();
     let tka = format!(
         "{}<elastic_modulus>210000000000<{}",
@@ -232,7 +234,11 @@ fn info_says_each_contact_pairs_kind_and_why() {
     let out_dir = std::env::temp_dir().join(format!("arthro-cli-info-{}", std::process::id()));
     std::fs::create_dir_all(&out_dir).unwrap();
     for (name, text, want) in [
-        ("shipped.osim", &text, "cartilage on cartilage: lumped model"),
+        (
+            "shipped.osim",
+            &text,
+            "cartilage on cartilage: lumped model",
+        ),
         (
             "tka.osim",
             &tka,
@@ -248,13 +254,20 @@ fn info_says_each_contact_pairs_kind_and_why() {
             .output()
             .unwrap();
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let line = stdout
             .lines()
             .find(|l| l.trim_start().starts_with("tf_contact"))
             .unwrap_or_else(|| panic!("{stdout}"));
         println!("{line}");
-        assert!(line.contains("tibia_inlay (casting) on femur_component (target)"), "{line}");
+        assert!(
+            line.contains("tibia_inlay (casting) on femur_component (target)"),
+            "{line}"
+        );
         assert!(line.contains(want), "{line}");
     }
 }

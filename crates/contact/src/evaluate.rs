@@ -410,9 +410,8 @@ impl<L: PressureLaw> ContactModel<L> {
         let states = self.element_pass(&pose, cache)?;
         let mut result = self.reduce(&states);
         if let (true, Some(anchors)) = (self.friction.is_active(), &cache.friction_anchors) {
-            let f = self.friction_pass::<arthro_geometry::JointJacobian>(
-                &pose, anchors, &states, None,
-            );
+            let f =
+                self.friction_pass::<arthro_geometry::JointJacobian>(&pose, anchors, &states, None);
             f.add_to(&mut result);
         }
         Ok(result)

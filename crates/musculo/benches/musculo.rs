@@ -179,13 +179,22 @@ fn bench_rigid_on_layer(c: &mut Criterion) {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/cams-innex");
     let text = std::fs::read_to_string(dir.join("cams_Mplus_right_contact.osim"))
         .expect("the CAMS-Knee model reads");
-    let abs = |f: &str| dir.join(f).canonicalize().expect("mesh").display().to_string();
+    let abs = |f: &str| {
+        dir.join(f)
+            .canonicalize()
+            .expect("mesh")
+            .display()
+            .to_string()
+    };
     let text = text
         .replace(
             "femur_implant_Mplus_JWI_contact.stl",
             &abs("femur_implant_Mplus_JWI_contact.stl"),
         )
-        .replace("tibia_inlay_JWI_contact.stl", &abs("tibia_inlay_JWI_contact.stl"))
+        .replace(
+            "tibia_inlay_JWI_contact.stl",
+            &abs("tibia_inlay_JWI_contact.stl"),
+        )
         .replace(
             "<use_lumped_contact_model>true</use_lumped_contact_model>",
             "<use_lumped_contact_model>false</use_lumped_contact_model>",
@@ -220,7 +229,9 @@ fn bench_rigid_on_layer(c: &mut Criterion) {
         let mid = 0.5 * (lo + hi);
         q[sup] = mid;
         let kin = Kinematics::new(&model, &q).expect("poses");
-        let f = pair.evaluate(&kin, &mut pair.new_cache()).expect("evaluates");
+        let f = pair
+            .evaluate(&kin, &mut pair.new_cache())
+            .expect("evaluates");
         if f.force.norm() < 2000.0 {
             lo = mid
         } else {

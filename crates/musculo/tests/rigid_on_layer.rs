@@ -22,7 +22,9 @@ use nalgebra::{Matrix6xX, Point3, Vector3, Vector6};
 
 /// `text` with the content of the first `<tag>` after `block` replaced by `value`.
 fn set_in(text: &str, block: &str, tag: &str, value: &str) -> String {
-    let start = text.find(block).unwrap_or_else(|| panic!("{block} in the model"));
+    let start = text
+        .find(block)
+        .unwrap_or_else(|| panic!("{block} in the model"));
     let open = format!("<{tag}>");
     let a = start + text[start..].find(&open).unwrap() + open.len();
     let b = a + text[a..].find(&format!("</{tag}>")).unwrap();
@@ -35,7 +37,8 @@ const TF: &str = "<Smith2018ArticularContactForce name=\"tf_contact\">";
 /// The CAMS model edited by `edit` (then the mesh files it still names as absolute paths into
 /// `dir`), written to a temporary folder and read back.
 fn cams_model(dir: &Path, tag: &str, edit: impl FnOnce(String) -> String) -> Model {
-    let mut text = edit(std::fs::read_to_string(dir.join("cams_Mplus_right_contact.osim")).unwrap());
+    let mut text =
+        edit(std::fs::read_to_string(dir.join("cams_Mplus_right_contact.osim")).unwrap());
     for f in [
         "femur_implant_Mplus_JWI_contact.stl",
         "tibia_inlay_JWI_contact.stl",
@@ -104,17 +107,18 @@ fn pressed_pose(model: &Model, tf: &ArticularContactModel, newtons: f64) -> Vec<
         let mut qq = q.clone();
         qq[sup] = s;
         let kin = Kinematics::new(model, &qq).unwrap();
-        tf.evaluate(&kin, &mut tf.new_cache())
-            .unwrap()
-            .force
-            .norm()
+        tf.evaluate(&kin, &mut tf.new_cache()).unwrap().force.norm()
     };
     // The tibia moves up the femur's z (toward it) as knee_sup_r grows.
     let (mut lo, mut hi) = (q[sup] - 15e-3, q[sup] + 5e-3);
     assert!(force(lo) < newtons && force(hi) > newtons);
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if force(mid) < newtons { lo = mid } else { hi = mid }
+        if force(mid) < newtons {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     q[sup] = lo;
     q
@@ -125,11 +129,17 @@ fn pressed_pose(model: &Model, tf: &ArticularContactModel, newtons: f64) -> Vec<
 /// non-lumped with equal moduli it stays cartilage on cartilage.
 #[test]
 fn the_kind_follows_the_convention_and_says_why() {
-    let Some(dir) = common::cams_dir() else { return };
+    let Some(dir) = common::cams_dir() else {
+        return;
+    };
     let shipped = cams_model(&dir, "shipped", |t| t);
     let tf = ArticularContactModel::from_model(&shipped, "tf_contact").unwrap();
     assert_eq!(tf.kind(), ContactKind::CartilageOnCartilage);
-    assert!(tf.classification().reason.contains("lumped"), "{}", tf.classification().reason);
+    assert!(
+        tf.classification().reason.contains("lumped"),
+        "{}",
+        tf.classification().reason
+    );
     let lumped_cocr = cams_model(&dir, "lumped-cocr", |t| {
         set_in(&t, FEMUR, "elastic_modulus", "210000000000")
     });
@@ -140,7 +150,11 @@ fn the_kind_follows_the_convention_and_says_why() {
     });
     let tf = ArticularContactModel::from_model(&layered, "tf_contact").unwrap();
     assert_eq!(tf.kind(), ContactKind::CartilageOnCartilage);
-    assert!(tf.classification().reason.contains("ratio 1.0 < 100"), "{}", tf.classification().reason);
+    assert!(
+        tf.classification().reason.contains("ratio 1.0 < 100"),
+        "{}",
+        tf.classification().reason
+    );
     // Just below and at the threshold (the inlay at 463 MPa).
     for (e, rigid) in [("46299000000", false), ("46300000000", true)] {
         let m = cams_model(&dir, "threshold", |t| {
@@ -154,14 +168,29 @@ fn the_kind_follows_the_convention_and_says_why() {
     let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
     let c = tf.classification();
     println!("{}", c.reason);
-    assert_eq!(c.kind, ContactKind::RigidOnLayer { rigid: PairMesh::Target });
+    assert_eq!(
+        c.kind,
+        ContactKind::RigidOnLayer {
+            rigid: PairMesh::Target
+        }
+    );
     assert!((c.modulus_ratio - 210e9 / 463e6).abs() < 1e-9);
-    assert!(c.reason.contains("rigid femur_component on layer tibia_inlay"), "{}", c.reason);
+    assert!(
+        c.reason
+            .contains("rigid femur_component on layer tibia_inlay"),
+        "{}",
+        c.reason
+    );
     let layer = tf.rigid_on_layer().unwrap().layer();
     assert!((0..layer.len()).all(|i| layer.thickness(i) == 3.0));
     let model = cams_model(&dir, "tka-swapped", |t| swapped(tka(t)));
     let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
-    assert_eq!(tf.kind(), ContactKind::RigidOnLayer { rigid: PairMesh::Casting });
+    assert_eq!(
+        tf.kind(),
+        ContactKind::RigidOnLayer {
+            rigid: PairMesh::Casting
+        }
+    );
     assert_eq!(tf.casting_mesh, "femur_component");
 }
 
@@ -171,19 +200,34 @@ fn the_kind_follows_the_convention_and_says_why() {
 /// the frame and unit plumbing (the contact pass itself is the same code by construction).
 #[test]
 fn rigid_on_layer_equals_a_standalone_contact_model() {
-    let Some(dir) = common::cams_dir() else { return };
+    let Some(dir) = common::cams_dir() else {
+        return;
+    };
     let model = cams_model(&dir, "tka", tka);
     let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
     let q = pressed_pose(&model, &tf, 2000.0);
     let kin = Kinematics::new(&model, &q).unwrap();
     let f = tf.evaluate(&kin, &mut tf.new_cache()).unwrap();
-    let read = |n: &str| read_stl(dir.join(n), &StlOptions::new(LengthUnit::Metre)).unwrap().0;
+    let read = |n: &str| {
+        read_stl(dir.join(n), &StlOptions::new(LengthUnit::Metre))
+            .unwrap()
+            .0
+    };
     let standalone = ContactModel::new(
-        InsertLayer::new(&read("tibia_inlay_JWI_contact.stl"), Thickness::Uniform(3.0)).unwrap(),
+        InsertLayer::new(
+            &read("tibia_inlay_JWI_contact.stl"),
+            Thickness::Uniform(3.0),
+        )
+        .unwrap(),
         FemoralSurface::new(&read("femur_implant_Mplus_JWI_contact.stl")).unwrap(),
-        LinearLaw::new(463.0, 0.45).unwrap().without_thickness_bound(),
+        LinearLaw::new(463.0, 0.45)
+            .unwrap()
+            .without_thickness_bound(),
     )
-    .with_options(ContactOptions { window: 20.0, parallel: false })
+    .with_options(ContactOptions {
+        window: 20.0,
+        parallel: false,
+    })
     .unwrap();
     // Both meshes sit at their bodies' origins (location and orientation 0 in the .osim).
     let frame = |name: &str| {
@@ -193,7 +237,9 @@ fn rigid_on_layer_equals_a_standalone_contact_model() {
     let (tibia, femur) = (frame("tibia_proximal_r"), frame("femur_distal_r"));
     let mut pose = tibia.inverse() * femur;
     pose.translation.vector *= 1000.0;
-    let r = standalone.evaluate(&pose, &mut standalone.new_cache()).unwrap();
+    let r = standalone
+        .evaluate(&pose, &mut standalone.new_cache())
+        .unwrap();
     let rel = |a: f64, b: f64, scale: f64| (a - b).abs() / scale;
     let fs = r.wrench.force.norm();
     println!(
@@ -206,7 +252,13 @@ fn rigid_on_layer_equals_a_standalone_contact_model() {
     assert!((c.force - r.wrench.force).norm() < 1e-12 * fs);
     assert!((c.moment - r.wrench.moment).norm() < 1e-12 * r.wrench.moment.norm());
     assert!(rel(c.contact_area, r.total.area, r.total.area) < 1e-12);
-    assert!(rel(c.peak_pressure, r.total.peak_pressure, r.total.peak_pressure) < 1e-12);
+    assert!(
+        rel(
+            c.peak_pressure,
+            r.total.peak_pressure,
+            r.total.peak_pressure
+        ) < 1e-12
+    );
     assert!(rel(c.energy, r.energy, r.energy) < 1e-12);
     assert_eq!(c.contacting, r.total.active_elements);
     // The SI outputs: ground frame, metres, pascals, joules.
@@ -215,7 +267,13 @@ fn rigid_on_layer_equals_a_standalone_contact_model() {
     assert!((f.moment - rt * r.wrench.moment / 1000.0).norm() < 1e-12 * r.wrench.moment.norm());
     assert!((f.point - tibia.translation.vector).norm() < 1e-15);
     assert!(rel(f.contact_area, r.total.area * 1e-6, f.contact_area) < 1e-12);
-    assert!(rel(f.peak_pressure, r.total.peak_pressure * 1e6, f.peak_pressure) < 1e-12);
+    assert!(
+        rel(
+            f.peak_pressure,
+            r.total.peak_pressure * 1e6,
+            f.peak_pressure
+        ) < 1e-12
+    );
     assert!(rel(f.energy, r.energy * 1e-3, f.energy) < 1e-12);
     let cop = tibia * Point3::from(r.total.cop.unwrap().coords / 1000.0);
     assert!((f.centre_of_pressure.unwrap() - cop.coords).norm() < 1e-12);
@@ -233,14 +291,23 @@ fn rigid_on_layer_equals_a_standalone_contact_model() {
 /// modulus bound `MAX_MODULUS_MPA` = 1e7.)
 #[test]
 fn cartilage_pair_tends_to_rigid_on_layer_as_the_modulus_ratio_grows() {
-    let Some(dir) = common::cams_dir() else { return };
+    let Some(dir) = common::cams_dir() else {
+        return;
+    };
     let model = cams_model(&dir, "tka", tka);
     let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
     let q = pressed_pose(&model, &tf, 2000.0);
     let kin = Kinematics::new(&model, &q).unwrap();
-    let rigid = tf.evaluate(&kin, &mut tf.new_cache()).unwrap().in_casting_frame;
+    let rigid = tf
+        .evaluate(&kin, &mut tf.new_cache())
+        .unwrap()
+        .in_casting_frame;
     let pose = tf.relative_pose_mm(&kin);
-    let read = |n: &str| read_stl(dir.join(n), &StlOptions::new(LengthUnit::Metre)).unwrap().0;
+    let read = |n: &str| {
+        read_stl(dir.join(n), &StlOptions::new(LengthUnit::Metre))
+            .unwrap()
+            .0
+    };
     let (inlay, femur) = (
         read("tibia_inlay_JWI_contact.stl"),
         read("femur_implant_Mplus_JWI_contact.stl"),
@@ -257,11 +324,19 @@ fn cartilage_pair_tends_to_rigid_on_layer_as_the_modulus_ratio_grows() {
         let r = pair.evaluate(&pose, &mut pair.new_cache()).unwrap();
         let diff = (r.force - rigid.force).norm() / rigid.force.norm();
         let series = 1.0 / (1.0 + ratio);
-        println!("ratio {ratio:e}: |F_cart - F_rigid| / |F_rigid| = {diff:.6e} (1/(1+ratio) = {series:.6e})");
+        println!(
+            "ratio {ratio:e}: |F_cart - F_rigid| / |F_rigid| = {diff:.6e} (1/(1+ratio) = {series:.6e})"
+        );
         assert_eq!(r.contacting, rigid.contacting);
         // The series-spring formula, to rounding (depths along two ray origins: ~1e-12).
-        assert!((diff - series).abs() < 1e-9 * series.max(1e-6), "ratio {ratio}");
-        assert!((r.force * (1.0 + series / (1.0 - series)) - rigid.force).norm() < 1e-10 * rigid.force.norm());
+        assert!(
+            (diff - series).abs() < 1e-9 * series.max(1e-6),
+            "ratio {ratio}"
+        );
+        assert!(
+            (r.force * (1.0 + series / (1.0 - series)) - rigid.force).norm()
+                < 1e-10 * rigid.force.norm()
+        );
         assert!(diff < last);
         last = diff;
     }
@@ -274,7 +349,9 @@ fn cartilage_pair_tends_to_rigid_on_layer_as_the_modulus_ratio_grows() {
 /// usual TKA pair) and with the rigid component casting.
 #[test]
 fn derivatives_by_the_coordinates_equal_central_differences() {
-    let Some(dir) = common::cams_dir() else { return };
+    let Some(dir) = common::cams_dir() else {
+        return;
+    };
     for (tag, edit) in [
         ("tka", tka as fn(String) -> String),
         ("tka-swapped", |t| swapped(tka(t))),
@@ -283,7 +360,9 @@ fn derivatives_by_the_coordinates_equal_central_differences() {
         let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
         let q = pressed_pose(&model, &tf, 2000.0);
         let kin = Kinematics::new(&model, &q).unwrap();
-        let (f, d, t) = tf.evaluate_with_derivative(&kin, &mut tf.new_cache()).unwrap();
+        let (f, d, t) = tf
+            .evaluate_with_derivative(&kin, &mut tf.new_cache())
+            .unwrap();
         let w = wrench6(&f.in_casting_frame.force, &f.in_casting_frame.moment);
         // The generalized forces are the pairing of the twist Jacobian with the wrench.
         let pairing = |t: &Matrix6xX<f64>, k: usize, w: &Vector6<f64>| {
@@ -292,11 +371,14 @@ fn derivatives_by_the_coordinates_equal_central_differences() {
                 / 1000.0
         };
         let n = q.len();
-        let qscale = f.generalized_forces.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let qscale = f
+            .generalized_forces
+            .iter()
+            .fold(0.0f64, |a, b| a.max(b.abs()));
         for k in 0..n {
             assert!((f.generalized_forces[k] + pairing(&t, k, &w)).abs() < 1e-9 * qscale);
         }
-        let dw = &d * &t;
+        let dw = d * &t;
         let scale = dw.abs().max();
         let at = |q: &[f64]| {
             let kin = Kinematics::new(&model, q).unwrap();
@@ -324,7 +406,11 @@ fn derivatives_by_the_coordinates_equal_central_differences() {
             let fd = (wp - wm) / (2.0 * h);
             let col = dw.column(k).into_owned();
             worst = worst.max((fd - col).norm() / scale);
-            assert!((fd - col).norm() < 1e-6 * scale, "{tag} {}: {fd:?} vs {col:?}", model.coordinates[k].name);
+            assert!(
+                (fd - col).norm() < 1e-6 * scale,
+                "{tag} {}: {fd:?} vs {col:?}",
+                model.coordinates[k].name
+            );
             let dt = (tp - tm) / (2.0 * h);
             let dwk = dw.column(k).into_owned();
             for c in 0..n {
@@ -334,8 +420,13 @@ fn derivatives_by_the_coordinates_equal_central_differences() {
         }
         let gscale = dq_analytic.abs().max();
         let gworst = (&dq_fd - &dq_analytic).abs().max() / gscale;
-        println!("{tag}: wrench derivative worst {worst:.2e}, generalized-force derivative worst {gworst:.2e} (of the largest entry)");
-        assert!(gworst < 1e-6, "{tag}: generalized-force derivative {gworst:e}");
+        println!(
+            "{tag}: wrench derivative worst {worst:.2e}, generalized-force derivative worst {gworst:.2e} (of the largest entry)"
+        );
+        assert!(
+            gworst < 1e-6,
+            "{tag}: generalized-force derivative {gworst:e}"
+        );
     }
 }
 
@@ -347,7 +438,9 @@ fn derivatives_by_the_coordinates_equal_central_differences() {
 /// generalized forces the same).
 #[test]
 fn flat_plate_on_flat_layer_matches_the_closed_form() {
-    let Some(dir) = common::cams_dir() else { return };
+    let Some(dir) = common::cams_dir() else {
+        return;
+    };
     let out = std::env::temp_dir().join(format!("arthro-rigid-on-layer-{}", std::process::id()));
     std::fs::create_dir_all(&out).unwrap();
     let write = |name: &str, mesh: &TriMesh| {
@@ -359,7 +452,11 @@ fn flat_plate_on_flat_layer_matches_the_closed_form() {
     };
     let patch = |normal: Vector3<f64>, half: f64, size: f64| {
         plane_patch(
-            &PlanePatch { centre: Point3::origin(), normal, half_extents: [half, half] },
+            &PlanePatch {
+                centre: Point3::origin(),
+                normal,
+                half_extents: [half, half],
+            },
             size,
         )
         .unwrap()
@@ -393,7 +490,10 @@ fn flat_plate_on_flat_layer_matches_the_closed_form() {
         let area = tf.rigid_on_layer().unwrap().layer().total_area();
         assert!((area - 400.0).abs() < 1e-4);
         let expected = k * depth / 3.0 * area; // N
-        println!("{tag}: F {:?} N (closed form {expected:.6} N), M {:?} N mm", c.force, c.moment);
+        println!(
+            "{tag}: F {:?} N (closed form {expected:.6} N), M {:?} N mm",
+            c.force, c.moment
+        );
         let sign = if tag == "toy" { -1.0 } else { 1.0 };
         assert!((c.force - Vector3::z() * (sign * expected)).norm() < 1e-10 * expected);
         assert!(c.moment.norm() < 1e-9 * expected * 10.0, "{:?}", c.moment);

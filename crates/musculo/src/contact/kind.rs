@@ -96,9 +96,7 @@ impl ContactClassification {
         } else {
             (
                 ContactKind::CartilageOnCartilage,
-                format!(
-                    "cartilage on cartilage: layered linear, {moduli} < {RIGID_MODULUS_RATIO}"
-                ),
+                format!("cartilage on cartilage: layered linear, {moduli} < {RIGID_MODULUS_RATIO}"),
             )
         };
         Self {

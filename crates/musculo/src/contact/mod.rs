@@ -77,8 +77,8 @@ pub struct ArticularContactModel {
 /// The contact crate's model of a pair, by kind.
 #[derive(Debug, Clone)]
 enum Pair {
-    Cartilage(CartilageContact),
-    RigidOnLayer(rigid::RigidOnLayer),
+    Cartilage(Box<CartilageContact>),
+    RigidOnLayer(Box<rigid::RigidOnLayer>),
 }
 
 /// The warm-start memory of one pair (one per pair, kept between evaluations).
@@ -97,7 +97,7 @@ pub enum PairResult {
     Cartilage(CartilageResult),
     /// The rigid-on-layer model's (layer mesh frame, wrench on the layer; per layer triangle;
     /// compartments by the layer frame's `z`: medial below 0).
-    RigidOnLayer(ContactResult),
+    RigidOnLayer(Box<ContactResult>),
 }
 
 impl PairResult {
@@ -112,7 +112,7 @@ impl PairResult {
     /// The rigid-on-layer result, if this is one.
     pub fn rigid_on_layer(&self) -> Option<&ContactResult> {
         match self {
-            Self::RigidOnLayer(r) => Some(r),
+            Self::RigidOnLayer(r) => Some(r.as_ref()),
             Self::Cartilage(_) => None,
         }
     }
@@ -289,10 +289,10 @@ impl ArticularContactModel {
                     c.use_lumped_contact_model,
                 )
                 .map_err(|e| contact_error(name, e))?;
-                Pair::Cartilage(
+                Pair::Cartilage(Box::new(
                     CartilageContact::new(layer(casting)?, layer(target)?, law, proximity)
                         .map_err(|e| contact_error(name, e))?,
-                )
+                ))
             }
             ContactKind::RigidOnLayer { rigid } => {
                 if c.proximity_range[0] > 0.0 {
@@ -312,7 +312,7 @@ impl ArticularContactModel {
                 let layer_mesh = load(&l.name, &l.mesh_file, &l.scale_factors)?;
                 let h = thickness(l, &layer_mesh)?;
                 let rigid_mesh = load(&r.name, &r.mesh_file, &r.scale_factors)?;
-                Pair::RigidOnLayer(
+                Pair::RigidOnLayer(Box::new(
                     rigid::RigidOnLayer::new(
                         &layer_mesh,
                         h,
@@ -323,7 +323,7 @@ impl ArticularContactModel {
                         proximity[1],
                     )
                     .map_err(|e| contact_error(name, format!("layer {}: {e}", l.name)))?,
-                )
+                ))
             }
         };
         Ok(Self {
@@ -352,7 +352,7 @@ impl ArticularContactModel {
     /// The contact crate's cartilage pair (mm, MPa), for a cartilage-on-cartilage pair.
     pub fn cartilage(&self) -> Option<&CartilageContact> {
         match &self.pair {
-            Pair::Cartilage(p) => Some(p),
+            Pair::Cartilage(p) => Some(p.as_ref()),
             Pair::RigidOnLayer(_) => None,
         }
     }
@@ -396,7 +396,9 @@ impl ArticularContactModel {
             (Pair::RigidOnLayer(p), ArticularContactCache::RigidOnLayer(cache)) => {
                 p.evaluate(pose, cache, derivative).map_err(|x| e(&x))
             }
-            _ => Err(e(&"the cache is of the other kind of pair (use this pair's new_cache)")),
+            _ => Err(e(
+                &"the cache is of the other kind of pair (use this pair's new_cache)",
+            )),
         }
     }
 

@@ -117,7 +117,9 @@ impl RigidOnLayer {
             (r, Some(d.wrench))
         } else {
             (
-                self.model.evaluate(&pose, cache).map_err(|e| e.to_string())?,
+                self.model
+                    .evaluate(&pose, cache)
+                    .map_err(|e| e.to_string())?,
                 None,
             )
         };
@@ -175,7 +177,7 @@ impl RigidOnLayer {
             contacting: r.total.active_elements,
             medial_force,
             lateral_force,
-            detail: PairResult::RigidOnLayer(r),
+            detail: PairResult::RigidOnLayer(Box::new(r)),
         }
     }
 
@@ -222,11 +224,8 @@ impl RigidOnLayer {
             }
             d
         });
-        let (medial_force, lateral_force) = self.split(
-            &r,
-            |f| -(rot * f),
-            |c| (p * Point3::from(c)).z,
-        );
+        let (medial_force, lateral_force) =
+            self.split(&r, |f| -(rot * f), |c| (p * Point3::from(c)).z);
         (
             CastingFrameResult {
                 force,
@@ -238,7 +237,7 @@ impl RigidOnLayer {
                 contacting: r.total.active_elements,
                 medial_force,
                 lateral_force,
-                detail: PairResult::RigidOnLayer(r),
+                detail: PairResult::RigidOnLayer(Box::new(r)),
             },
             d,
         )
