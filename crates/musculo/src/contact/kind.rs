@@ -1,17 +1,6 @@
 //! Which contact model a `Smith2018ArticularContactForce` is evaluated with, and why.
 //!
-//! The rule: a pair with `use_lumped_contact_model` false and the `linear` formulation whose
-//! one mesh's elastic modulus is at least [`RIGID_MODULUS_RATIO`] times the other's is
-//! evaluated as a **rigid surface on a layer** (the stiffer mesh rigid, the softer one the
-//! layer); every other pair, lumped pairs whatever their moduli, as **cartilage on cartilage**.
-//!
-//! Why the rule is the limit of OpenSim-JAM's own formula: the layered linear law is two
-//! springs in series, `p = k_c k_t / (k_c + k_t) d` with `k_i = K_i / h_i` and
-//! `K_i = (1 - nu_i) E_i / ((1 + nu_i)(1 - 2 nu_i))` ([`arthro_contact::cartilage`]). With the
-//! rigid mesh's `k_r -> infinity` it tends to the layer's own spring `p = K_l d / h_l`, the
-//! linear elastic foundation of the rigid-on-layer model ([`arthro_contact::LinearLaw`]); the
-//! relative difference is `k_l / (k_l + k_r)`, about `1 / (1 + ratio)` for equal thickness and
-//! Poisson ratio (under 1 % at the threshold, 0.2 % for CoCrMo on UHMWPE).
+//! The rule, and why, are in [`ContactClassification`]'s docs.
 
 use crate::model::{ArticularContact, Model};
 
@@ -42,6 +31,19 @@ pub enum ContactKind {
 }
 
 /// A pair's [`ContactKind`] with the numbers that chose it.
+///
+/// The rule: a pair with `use_lumped_contact_model` false and the `linear` formulation whose
+/// one mesh's elastic modulus is at least [`RIGID_MODULUS_RATIO`] times the other's is
+/// evaluated as a **rigid surface on a layer** (the stiffer mesh rigid, the softer one the
+/// layer); every other pair, lumped pairs whatever their moduli, as **cartilage on cartilage**.
+///
+/// Why the rule is the limit of OpenSim-JAM's own formula: the layered linear law is two
+/// springs in series, `p = k_c k_t / (k_c + k_t) d` with `k_i = K_i / h_i` and
+/// `K_i = (1 - nu_i) E_i / ((1 + nu_i)(1 - 2 nu_i))` ([`arthro_contact::cartilage`]). With the
+/// rigid mesh's `k_r -> infinity` it tends to the layer's own spring `p = K_l d / h_l`, the
+/// linear elastic foundation of the rigid-on-layer model ([`arthro_contact::LinearLaw`]); the
+/// relative difference is `k_l / (k_l + k_r)`, about `1 / (1 + ratio)` for equal thickness and
+/// Poisson ratio (under 1 % at the threshold, 0.2 % for CoCrMo on UHMWPE).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactClassification {
     /// The kind.
@@ -53,8 +55,8 @@ pub struct ContactClassification {
 }
 
 impl ContactClassification {
-    /// The kind of `contact`, a contact of `model`, by the rule of this module (no mesh file
-    /// is read).
+    /// The kind of `contact`, a contact of `model`, by the rule above (no mesh file is
+    /// read).
     pub fn of(model: &Model, contact: &ArticularContact) -> Self {
         let casting = &model.contact_meshes[contact.casting_mesh];
         let target = &model.contact_meshes[contact.target_mesh];

@@ -1,5 +1,5 @@
 //! A model's `Smith2018ArticularContactForce`s evaluated with arthro-contact, by the kind of
-//! pair ([`ContactClassification`], module [`kind`]):
+//! pair ([`ContactClassification`], which states the rule and why):
 //!
 //! - **cartilage on cartilage** ([`arthro_contact::cartilage`]): both meshes deformable, every
 //!   property as the model sets it;
@@ -8,20 +8,43 @@
 //!   CoCrMo femoral component on a UHMWPE insert or patellar button): the stiffer mesh is the
 //!   rigid surface, the softer one the layer (its triangles are the elements; its thickness,
 //!   modulus and Poisson ratio; [`arthro_contact::LinearLaw`]), the limit of OpenSim-JAM's
-//!   layered formula as the modulus ratio grows (module [`kind`]).
+//!   layered formula as the modulus ratio grows.
 //!
 //! The meshes are read from their STL files and the SI model is converted at this boundary to
 //! the contact crate's millimetres (lengths x 1000, pascals x 1e-6) and back. Both kinds are
 //! given the same pose (the target mesh frame in the casting mesh frame, mm) and return the
 //! same [`CastingFrameResult`] (the wrench on the casting mesh about its frame's origin, in
 //! that frame) and the same derivative (by a twist of the target relative to the casting mesh,
-//! casting frame, about its origin), so that a solver uses both alike; the frame changes of the
-//! rigid-on-layer model are in module `rigid`'s docs. The rigid-on-layer pass counts every
-//! element with a positive depth within `max_proximity` (as OpenSim-JAM with
-//! `min_proximity` 0; a positive `min_proximity` is refused for such a pair), with
+//! casting frame, about its origin), so that a solver uses both alike (the frame changes
+//! below). The rigid-on-layer pass counts every element with a positive depth within
+//! `max_proximity` (as OpenSim-JAM with `min_proximity` 0; a positive `min_proximity` is
+//! refused for such a pair), with
 //! `p = K d / h` at every depth as OpenSim-JAM's formula (no thickness bound), and an element
 //! deeper inside the rigid surface than `max_proximity` is an error
 //! ([`arthro_contact::ContactError::DeepOverlap`]) rather than no contact.
+//!
+//! # Frames of the rigid-on-layer kind
+//!
+//! `P = (R, p)` is the target mesh frame in the casting mesh frame (mm), the pose every pair
+//! kind is given. The contact crate's pose is the rigid mesh frame in the layer mesh frame:
+//! `P` when the target is rigid (the usual TKA pair: the insert or button casts, the femoral
+//! component is the target), `P^-1` when the casting mesh is rigid. Its wrench `W_l` acts on
+//! the layer about the layer frame's origin, in that frame, and its derivative is by a twist
+//! of the rigid mesh relative to the layer ([`ContactModel::evaluate_with_twist_derivative`]).
+//!
+//! - Layer casting: the casting-frame wrench is `W_l` itself and the twist the one the
+//!   cartilage pair differentiates by (the target relative to the casting mesh): `D = D_l`.
+//! - Layer target: the wrench on the casting mesh is the opposite of the layer's, moved to the
+//!   casting frame, `F_c = -R F_l`, `M_c = -(R M_l + p x R F_l)`, and a twist `(omega, v)` of
+//!   the target relative to the casting mesh (casting frame, about its origin) is the twist
+//!   `(-R^T omega, -R^T (omega x p + v))` of the casting mesh relative to the target (target
+//!   frame); with `dR = [omega]x R` and `dp = omega x p + v`, `dF_c = omega x F_c - R dF_l` and
+//!   `dM_c = -(omega x R M_l + R dM_l + dp x R F_l + p x (omega x R F_l) + p x R dF_l)`.
+//!
+//! Both are exact (the chain rule through exact derivatives); the tests compare `D T` and the
+//! generalized forces' derivative with central differences for both orientations.
+//!
+//! # Example
 //!
 //! ```no_run
 //! use arthro_musculo::contact::ArticularContactModel;

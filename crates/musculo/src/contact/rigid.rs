@@ -4,25 +4,8 @@
 //! bound, as OpenSim-JAM's formula has none: [`LinearLaw::without_thickness_bound`]) and the stiffer mesh as
 //! the [`FemoralSurface`], and the conversion of its results to the pair's casting frame.
 //!
-//! # Frames
-//!
-//! `P = (R, p)` is the target mesh frame in the casting mesh frame (mm), the pose every pair
-//! kind is given. The contact crate's pose is the rigid mesh frame in the layer mesh frame:
-//! `P` when the target is rigid (the usual TKA pair: the insert or button casts, the femoral
-//! component is the target), `P^-1` when the casting mesh is rigid. Its wrench `W_l` acts on
-//! the layer about the layer frame's origin, in that frame, and its derivative is by a twist
-//! of the rigid mesh relative to the layer ([`ContactModel::evaluate_with_twist_derivative`]).
-//!
-//! - Layer casting: the casting-frame wrench is `W_l` itself and the twist the one the
-//!   cartilage pair differentiates by (the target relative to the casting mesh): `D = D_l`.
-//! - Layer target: the wrench on the casting mesh is the opposite of the layer's, moved to the
-//!   casting frame, `F_c = -R F_l`, `M_c = -(R M_l + p x R F_l)`, and a twist `(omega, v)` of
-//!   the target relative to the casting mesh (casting frame, about its origin) is the twist
-//!   `(-R^T omega, -R^T (omega x p + v))` of the casting mesh relative to the target (target
-//!   frame); with `dR = [omega]x R` and `dp = omega x p + v`, `dF_c = omega x F_c - R dF_l` and
-//!   `dM_c = -(omega x R M_l + R dM_l + dp x R F_l + p x (omega x R F_l) + p x R dF_l)`.
-//!
-//! Both are exact (the chain rule through exact derivatives).
+//! The frames and the derivative's conversion are in the parent module's docs (`# Frames of
+//! the rigid-on-layer kind`).
 
 use arthro_contact::{
     Compartment, ContactCache, ContactModel, ContactOptions, ContactResult, FemoralSurface,
