@@ -270,4 +270,5 @@ fn info_says_each_contact_pairs_kind_and_why() {
         );
         assert!(line.contains(want), "{line}");
     }
+    std::fs::remove_dir_all(&out_dir).ok();
 }

@@ -212,6 +212,7 @@ fn bench_rigid_on_layer(c: &mut Criterion) {
     let path = std::env::temp_dir().join(format!("arthro-bench-tka-{}.osim", std::process::id()));
     std::fs::write(&path, text).expect("writes");
     let model = read_model(&path).expect("the TKA copy reads");
+    std::fs::remove_file(&path).ok();
     let pair = ArticularContactModel::from_model(&model, "tf_contact").expect("the contact builds");
     assert!(pair.rigid_on_layer().is_some());
     let mut q = model.default_coordinates();

@@ -56,7 +56,9 @@ fn cams_model(dir: &Path, tag: &str, edit: impl FnOnce(String) -> String) -> Mod
     let n = CALLS.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
     let path = out.join(format!("{tag}-{n}.osim"));
     std::fs::write(&path, text).unwrap();
-    read_model(&path).unwrap()
+    let model = read_model(&path).unwrap();
+    std::fs::remove_file(&path).ok();
+    model
 }
 
 /// The TKA convention: femoral component CoCrMo (2.1e11 Pa), the layered formula.
