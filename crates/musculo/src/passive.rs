@@ -63,7 +63,7 @@
 
 use std::time::Instant;
 
-use arthro_contact::cartilage::CartilageCache;
+use crate::contact::ArticularContactCache;
 
 use crate::comak::eval::{Evaluator, FrameState};
 use crate::comak::{ContactSummary, SettleLimits, settle_static, summarize_contact};
@@ -241,7 +241,7 @@ pub struct PassiveFlexion<'m> {
     scale: Vec<f64>,
     options: PassiveFlexionOptions,
     ligament_index: Vec<usize>,
-    caches: Vec<CartilageCache>,
+    caches: Vec<ArticularContactCache>,
 }
 
 impl<'m> PassiveFlexion<'m> {

@@ -25,7 +25,7 @@
 
 use nalgebra::DMatrix;
 
-use crate::contact::{ArticularContactForces, ArticularContactModel};
+use crate::contact::{ArticularContactCache, ArticularContactForces, ArticularContactModel};
 use crate::error::{MusculoError, Result};
 use crate::external_loads::ExternalLoads;
 use crate::inverse_dynamics::generalized_forces;
@@ -33,7 +33,6 @@ use crate::kinematics::Kinematics;
 use crate::model::Model;
 use crate::muscle_curves::RigidTendonFiber;
 use crate::path::{OpenSimWrapping, length_and_moment_arms};
-use arthro_contact::cartilage::CartilageCache;
 use arthro_scenarios::BlankevoortLaw;
 
 /// Central-difference step of the secondary coordinates (rad, or m for translations).
@@ -259,6 +258,8 @@ impl<'m> Evaluator<'m> {
             reserves: Vec::new(),
             ligaments: ligament_terms(model)?,
             path_coords: path_coordinates(model)?,
+            // COMAK's force `a F_max`: the sweep holds the muscles at a constant activation.
+            physiological_muscles: false,
             contacts: contact_models(model)?,
             row_of,
         })
@@ -393,7 +394,7 @@ impl<'m> Evaluator<'m> {
         &self,
         st: &FrameState,
         s: &[f64],
-        caches: &mut [CartilageCache],
+        caches: &mut [ArticularContactCache],
         derivative: bool,
     ) -> Result<Geometry> {
         let (kin, mut g) = self.paths_and_dynamics(st, s)?;

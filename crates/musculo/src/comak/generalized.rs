@@ -7,7 +7,7 @@
 //! the groups minus the requirement, on the primary and secondary coordinates, re-checks the
 //! solver's residual.
 
-use arthro_contact::cartilage::CartilageCache;
+use crate::contact::ArticularContactCache;
 
 use super::{ComakProblem, FrameSolution};
 use crate::error::{MusculoError, Result};
@@ -139,7 +139,7 @@ impl ComakProblem<'_> {
         }
         let mut contact = vec![0.0; nc];
         for pair in &ev.contacts {
-            let mut cache: CartilageCache = pair.new_cache();
+            let mut cache: ArticularContactCache = pair.new_cache();
             let f = pair.evaluate(&kin, &mut cache)?;
             for (c, v) in f.generalized_forces.iter().enumerate() {
                 contact[c] += v;
