@@ -228,3 +228,13 @@ class OsimModel:
         include_forces: bool = False,
     ) -> dict[str, FloatArray]:
         """`arthro model id`: time_s and <coordinate>_moment (N*m) / _force (N)."""
+
+def comak(
+    settings: PathLike,
+    start: Optional[float] = None,
+    stop: Optional[float] = None,
+    max_iterations: Optional[int] = None,
+    physiological_muscles: bool = False,
+) -> dict[str, Any]:
+    """An OpenSim-JAM COMAKTool settings file solved as `arthro comak` does (no files written):
+    per-frame convergence, activations, muscle forces (N), reserves, coordinates, contact."""

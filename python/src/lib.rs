@@ -34,7 +34,8 @@ use pyo3::prelude::*;
 ///   ``arthro simulate``, with the per-frame status (``model``: a ContactModel or a joint-model
 ///   file with ligaments).
 /// - OpenSim models: ``OsimModel(path)`` with ``paths``, ``path_tables`` and
-///   ``inverse_dynamics`` (SI units: m, rad, N, N*m).
+///   ``inverse_dynamics`` (SI units: m, rad, N, N*m); ``comak(settings)`` solves an
+///   OpenSim-JAM COMAK setup.
 ///
 /// Errors are raised as ``ArthroError`` (a ValueError) with the Rust message. Units and frames:
 /// docs/conventions.md (tibial implant frame of a right knee).

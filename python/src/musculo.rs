@@ -5,6 +5,8 @@
 use std::path::PathBuf;
 
 use arthro_data::Trial;
+use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem, FrameSolution};
+use arthro_musculo::comak_settings::ComakSettings;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::{CoordinateTrajectory, path_tables};
@@ -16,10 +18,176 @@ use pyo3::types::PyDict;
 
 use crate::error::{arthro_error, to_py};
 
-/// Registers `OsimModel` on the module.
+/// Registers `OsimModel` and `comak` on the module.
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyOsimModel>()?;
+    m.add_function(wrap_pyfunction!(comak, m)?)?;
     Ok(())
+}
+
+/// Runs an OpenSim-JAM ``COMAKTool`` settings file as ``arthro comak --settings`` does (the
+/// model, coordinates, external loads, time window and cost parameters from the file, paths
+/// relative to it) and returns the per-frame solution; it writes no files.
+///
+/// Parameters
+/// ----------
+/// settings : str or os.PathLike
+///     The ``COMAKTool`` XML file.
+/// start, stop : float, optional
+///     Override the file's start and stop time (s).
+/// max_iterations : int, optional
+///     Override the SQP iteration limit per frame.
+/// physiological_muscles : bool, optional
+///     Active force-length and passive force at the rigid-tendon fibre length instead of
+///     COMAK's ``a F_max`` (off by default, as COMAK).
+///
+/// Returns
+/// -------
+/// dict
+///     ``time_s`` (s); ``converged`` (bool), ``iterations``, ``kkt_residual``,
+///     ``primary_residual_max`` and ``secondary_residual_max`` (N or N*m) per frame;
+///     ``activation`` and ``muscle_force`` (N): dicts of muscle name to array;
+///     ``reserve_control``: reserve name to array; ``coordinates``: coordinate name to array
+///     (rad or m, the secondary coordinates as solved); ``contact``: per pair name a dict of
+///     ``force_N`` (frames x 3, on the casting mesh's body, casting mesh frame),
+///     ``medial_force_N``, ``lateral_force_N``, ``peak_pressure_MPa``, ``area_mm2``; and
+///     ``settle``: the settle step's ``converged``, ``iterations``, ``residual_max``.
+///
+/// Raises
+/// ------
+/// ArthroError
+///     An unreadable settings, model, coordinates or loads file, or a setup COMAK cannot
+///     solve (the message says which). Frames that do not converge are returned, marked.
+#[pyfunction]
+#[pyo3(signature = (settings, start = None, stop = None, max_iterations = None, physiological_muscles = false))]
+fn comak<'py>(
+    py: Python<'py>,
+    settings: PathBuf,
+    start: Option<f64>,
+    stop: Option<f64>,
+    max_iterations: Option<u32>,
+    physiological_muscles: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let run = py.detach(|| -> arthro_musculo::Result<_> {
+        let mut settings = ComakSettings::read(&settings)?;
+        if let Some(t) = start {
+            settings.start_time = t;
+        }
+        if let Some(t) = stop {
+            settings.stop_time = t;
+        }
+        let inputs = ComakInputs::read(&settings)?;
+        let mut options = ComakOptions::from_settings(&settings);
+        if let Some(n) = max_iterations {
+            options.max_iterations = n.max(1);
+        }
+        options.physiological_muscles = physiological_muscles;
+        let mut problem = ComakProblem::new(&inputs, &settings, options)?;
+        let (settle, frames) = problem.run(|_, _, _: &FrameSolution| {})?;
+        let names = (
+            problem.muscle_names(),
+            problem.reserve_names(),
+            problem
+                .model()
+                .coordinates
+                .iter()
+                .map(|c| c.name.clone())
+                .collect::<Vec<_>>(),
+        );
+        Ok((settle, frames, names))
+    });
+    let (settle, frames, (muscles, reserves, coordinates)) = run.map_err(|e| to_py(&e))?;
+    let per_frame =
+        |f: &dyn Fn(&FrameSolution) -> f64| -> Vec<f64> { frames.iter().map(f).collect() };
+    let d = PyDict::new(py);
+    d.set_item("time_s", per_frame(&|f| f.time).into_pyarray(py))?;
+    d.set_item(
+        "converged",
+        frames.iter().map(|f| f.converged).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "iterations",
+        frames.iter().map(|f| f.iterations).collect::<Vec<_>>(),
+    )?;
+    d.set_item(
+        "kkt_residual",
+        per_frame(&|f| f.kkt_residual).into_pyarray(py),
+    )?;
+    d.set_item(
+        "primary_residual_max",
+        per_frame(&|f| f.primary_residual_max).into_pyarray(py),
+    )?;
+    d.set_item(
+        "secondary_residual_max",
+        per_frame(&|f| f.secondary_residual_max).into_pyarray(py),
+    )?;
+    let columns = |names: &[String],
+                   pick: &dyn Fn(&FrameSolution, usize) -> f64|
+     -> PyResult<Bound<'py, PyDict>> {
+        let t = PyDict::new(py);
+        for (i, n) in names.iter().enumerate() {
+            let v: Vec<f64> = frames.iter().map(|f| pick(f, i)).collect();
+            t.set_item(n, v.into_pyarray(py))?;
+        }
+        Ok(t)
+    };
+    d.set_item("activation", columns(&muscles, &|f, i| f.activations[i])?)?;
+    d.set_item(
+        "muscle_force",
+        columns(&muscles, &|f, i| f.muscle_forces[i])?,
+    )?;
+    d.set_item(
+        "reserve_control",
+        columns(&reserves, &|f, i| f.reserve_controls[i])?,
+    )?;
+    d.set_item("coordinates", columns(&coordinates, &|f, i| f.q[i])?)?;
+    let contact = PyDict::new(py);
+    let pairs: Vec<String> = frames
+        .first()
+        .map(|f| f.contacts.iter().map(|c| c.name.clone()).collect())
+        .unwrap_or_default();
+    for (k, name) in pairs.iter().enumerate() {
+        let xyz = |v: &dyn Fn(&FrameSolution) -> [f64; 3]| -> Vec<Vec<f64>> {
+            frames.iter().map(|f| v(f).to_vec()).collect()
+        };
+        let c = PyDict::new(py);
+        let f3 = xyz(&|f| {
+            let v = &f.contacts[k].force;
+            [v.x, v.y, v.z]
+        });
+        let m3 = xyz(&|f| {
+            let v = &f.contacts[k].medial_force;
+            [v.x, v.y, v.z]
+        });
+        let l3 = xyz(&|f| {
+            let v = &f.contacts[k].lateral_force;
+            [v.x, v.y, v.z]
+        });
+        let arr = |v: &[Vec<f64>]| {
+            numpy::PyArray2::from_vec2(py, v).map_err(|e| arthro_error(e.to_string()))
+        };
+        c.set_item("force_N", arr(&f3)?)?;
+        c.set_item("medial_force_N", arr(&m3)?)?;
+        c.set_item("lateral_force_N", arr(&l3)?)?;
+        c.set_item(
+            "peak_pressure_MPa",
+            per_frame(&|f| f.contacts[k].peak_pressure * 1e-6).into_pyarray(py),
+        )?;
+        c.set_item(
+            "area_mm2",
+            per_frame(&|f| f.contacts[k].area * 1e6).into_pyarray(py),
+        )?;
+        contact.set_item(name, c)?;
+    }
+    d.set_item("contact", contact)?;
+    let s = PyDict::new(py);
+    if let Some(r) = &settle {
+        s.set_item("converged", r.converged)?;
+        s.set_item("iterations", r.iterations)?;
+        s.set_item("residual_max", r.residual_max)?;
+    }
+    d.set_item("settle", s)?;
+    Ok(d)
 }
 
 /// A table's columns as a dict: ``time_s`` and one array per column.

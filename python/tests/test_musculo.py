@@ -93,3 +93,31 @@ def test_bad_input_raises_with_the_reason(model, tmp_path):
         model.inverse_dynamics(IK, lowpass_hz=-1.0)
     with pytest.raises(arthro.ArthroError):
         arthro.OsimModel(tmp_path / "missing.osim")
+
+
+SETTINGS = DATA / "walking_comak_settings.xml"
+
+
+def test_comak_equals_the_cli_on_a_short_window(cli, tmp_path):
+    # The walking example's first five frames (1.21-1.25 s), through the library and the CLI.
+    cli("comak", "--settings", SETTINGS, "--results-dir", tmp_path, "--stop", "1.25",
+        "--no-progress")
+    got = arthro.comak(SETTINGS, stop=1.25)
+    assert len(got["time_s"]) == 5
+    assert all(got["converged"])
+    assert got["settle"]["converged"]
+    prefix = next(tmp_path.glob("*_activation.sto")).name[: -len("_activation.sto")]
+    act = read_sto(tmp_path / f"{prefix}_activation.sto")
+    np.testing.assert_allclose(got["time_s"], act["time"], atol=1e-12)
+    for name, v in got["activation"].items():
+        np.testing.assert_allclose(v, act[f"/forceset/{name}"], rtol=1e-9, atol=1e-12,
+                                   err_msg=name)
+    conv = read_sto(tmp_path / f"{prefix}_convergence.sto")
+    np.testing.assert_allclose(got["kkt_residual"], conv["kkt_residual"], rtol=1e-9)
+    # Tibiofemoral contact in the casting (tibia) frame: compressive, of body-weight size.
+    tf = got["contact"]["tf_contact"]
+    assert tf["force_N"].shape == (5, 3)
+    assert np.all(np.linalg.norm(tf["force_N"], axis=1) > 100.0)
+    assert np.all(tf["area_mm2"] > 10.0) and np.all(tf["peak_pressure_MPa"] > 0.1)
+    with pytest.raises(arthro.ArthroError):
+        arthro.comak(tmp_path / "missing.xml")
