@@ -12,6 +12,10 @@
 //! document ([`pressure_map_svg`]). plotters' SVG backend writes text as `<text>` elements: no
 //! font file is needed.
 //!
+//! The **time-series figure** ([`time_series`]: [`TimeSeries`], [`time_series_svg`]) stacks
+//! panels on one time axis, each with its named series, the quantity and unit on its y axis, a
+//! legend and optional shaded bands (a stance phase).
+//!
 //! ```
 //! use arthro_plot::{PressureMap, pressure_map_svg};
 //!
@@ -34,6 +38,12 @@
 
 use std::collections::HashMap;
 
+pub mod time_series;
+pub use time_series::{
+    Band, Panel, Series, TAB10, TimeSeries, draw_time_series, draw_time_series_panel,
+    time_series_svg,
+};
+
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::ViridisRGB;
@@ -44,7 +54,8 @@ pub const NO_CONTACT: RGBColor = RGBColor(225, 225, 225);
 /// The font of the maps' text.
 pub const FONT: &str = "sans-serif";
 
-/// What went wrong: the data (lengths, indices, values) or the drawing backend.
+/// What went wrong: the data (lengths, indices, values) or the drawing backend; the message
+/// names the figure kind (`pressure map`, `time series`) and the bad value.
 #[derive(Debug, Clone, PartialEq)]
 pub enum PlotError {
     /// The map's data cannot be drawn; the message says which value.
@@ -56,8 +67,8 @@ pub enum PlotError {
 impl std::fmt::Display for PlotError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
-            Self::InvalidInput(m) => write!(f, "pressure map: {m}"),
-            Self::Draw(m) => write!(f, "pressure map: drawing failed: {m}"),
+            Self::InvalidInput(m) => write!(f, "{m}"),
+            Self::Draw(m) => write!(f, "drawing failed: {m}"),
         }
     }
 }
@@ -94,7 +105,7 @@ impl PressureMap<'_> {
     /// # Errors
     /// [`PlotError::InvalidInput`] naming the first bad value.
     pub fn validate(&self) -> Result<(), PlotError> {
-        let bad = |m: String| Err(PlotError::InvalidInput(m));
+        let bad = |m: String| Err(PlotError::InvalidInput(format!("pressure map: {m}")));
         if self.triangles.is_empty() {
             return bad("the map has no triangles".into());
         }
@@ -231,7 +242,7 @@ where
     map.validate()?;
     if !(max_mpa.is_finite() && max_mpa > 0.0) {
         return Err(PlotError::InvalidInput(format!(
-            "colour scale top {max_mpa} MPa (finite and > 0 expected)"
+            "pressure map: colour scale top {max_mpa} MPa (finite and > 0 expected)"
         )));
     }
     let (w, h) = area.dim_in_pixel();
@@ -304,7 +315,7 @@ where
 {
     if !(max_mpa.is_finite() && max_mpa > 0.0) {
         return Err(PlotError::InvalidInput(format!(
-            "colour scale top {max_mpa} MPa (finite and > 0 expected)"
+            "pressure map: colour scale top {max_mpa} MPa (finite and > 0 expected)"
         )));
     }
     let mut chart = ChartBuilder::on(area)
@@ -349,7 +360,9 @@ pub fn pressure_maps_svg(
     title: Option<&str>,
 ) -> Result<String, PlotError> {
     if maps.is_empty() {
-        return Err(PlotError::InvalidInput("no map to draw".into()));
+        return Err(PlotError::InvalidInput(
+            "pressure map: no map to draw".into(),
+        ));
     }
     for m in maps {
         m.validate()?;
