@@ -9,6 +9,9 @@
 //! total-knee-replacement version of a native model ([`tka`], written with the `.osim` editor
 //! [`osim::write`]).
 //!
+//! The knee's muscle groups (quadriceps, hamstrings, gastrocnemius) by lenhart2015's muscle
+//! names, for summing forces by group, are in [`muscle_groups`].
+//!
 //! This layer works in SI units as OpenSim does (metres, radians, kilograms, newtons); the rest
 //! of arthro works in millimetres, and the conversion happens where this crate hands geometry to
 //! the contact crate (`docs/conventions.md`).
@@ -46,6 +49,7 @@ pub mod function;
 pub mod inverse_dynamics;
 pub mod model;
 pub mod muscle_curves;
+pub mod muscle_groups;
 pub mod osim;
 pub mod passive;
 pub mod tka;

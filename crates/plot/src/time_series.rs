@@ -59,8 +59,8 @@ pub const LINE_PX: u32 = 2;
 const MARGIN_PX: u32 = 8;
 const X_LABEL_PX: u32 = 40;
 const Y_LABEL_PX: u32 = 64;
-const CAPTION_PX: u32 = 15;
-const LEGEND_TEXT_PX: u32 = 13;
+const CAPTION_PX: u32 = 17;
+const LEGEND_TEXT_PX: u32 = 15;
 const LEGEND_ROW_PX: i32 = 20;
 
 /// One named series of a panel: one value per sample of the figure's time (NaN for a gap, in
@@ -241,7 +241,8 @@ fn segments(time: &[f64], values: &[f64]) -> Vec<Vec<(f64, f64)>> {
 
 /// Draws panel `p` of `figure` into `area`: the bands, the series' lines, the y axis as
 /// [`Panel::y_label`], the time axis (described when `describe_time`) and, in the right
-/// [`LEGEND_PX`] of `area`, the legend (a line per series, then a box per labelled band).
+/// [`LEGEND_PX`] of `area`, the legend (a line per series, then a box per labelled band that
+/// overlaps the time range).
 ///
 /// # Errors
 /// [`TimeSeries::validate`]'s errors, [`PlotError::InvalidInput`] for `p` out of range,
@@ -278,11 +279,15 @@ where
         .build_cartesian_2d(t0..t1, y0..y1)
         .map_err(draw_error)?;
     let y_label = panel.y_label();
+    // As many decimals as a tenth of the range needs (none for 1200 N, one for 4.5 BW).
+    let decimals = (-((y1 - y0) / 10.0).log10().floor()).max(0.0) as usize;
+    let y_format = |v: &f64| format!("{v:.decimals$}");
     let mut mesh = chart.configure_mesh();
     mesh.light_line_style(WHITE)
         .bold_line_style(BLACK.mix(0.08))
         .y_desc(y_label.as_str())
-        .label_style((FONT, 12));
+        .y_label_formatter(&y_format)
+        .label_style((FONT, 14));
     if describe_time {
         mesh.x_desc(figure.time_label);
     }
@@ -327,7 +332,8 @@ where
             .map_err(draw_error)?;
         row += 1;
     }
-    for b in figure.bands.iter().filter(|b| !b.label.is_empty()) {
+    let shown = |b: &&Band| !b.label.is_empty() && b.end > t0 && b.start < t1;
+    for b in figure.bands.iter().filter(shown) {
         let y = top + row * LEGEND_ROW_PX;
         legend
             .draw(&Rectangle::new([(4, y - 6), (28, y + 6)], band_style))

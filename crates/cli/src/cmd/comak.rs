@@ -1,11 +1,12 @@
 //! `arthro comak --settings comak_settings.xml`: OpenSim-JAM's COMAK setup run unchanged
 //! through arthro-musculo's COMAK solver; results as OpenSim-JAM names them, plus a
-//! convergence and a contact table.
+//! convergence and a contact table, and a figure of the muscle and contact forces
+//! ([`super::comak_figure`]).
 
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use arthro_data::{StorageHeader, Trial, write_storage};
+use arthro_data::{StorageHeader, Trial, write_storage, write_text_atomic};
 use arthro_musculo::comak::{
     ComakInputs, ComakOptions, ComakProblem, FrameSolution, GeneralizedForces, contact_table,
 };
@@ -13,6 +14,8 @@ use arthro_musculo::comak_settings::ComakSettings;
 use arthro_musculo::model::MotionType;
 use arthro_musculo::motion::sto_header;
 use clap::Parser;
+
+use super::comak_figure::comak_figure;
 use indicatif::{ProgressBar, ProgressStyle};
 
 /// One force group's generalized forces in a frame's [`GeneralizedForces`].
@@ -44,6 +47,10 @@ pub struct Args {
     /// `ComakOptions::physiological_muscles`).
     #[arg(long)]
     pub physiological_muscles: bool,
+    /// No `<prefix>_figure.svg` (the muscle forces by group and the contact forces over the
+    /// frames, drawn by default).
+    #[arg(long)]
+    pub no_figure: bool,
 }
 
 /// The header of every output: arthro's version, the commit when the build knew it, the
@@ -290,6 +297,39 @@ pub fn run(args: Args) -> anyhow::Result<()> {
     let contacts: Vec<&[_]> = frames.iter().map(|f| f.contacts.as_slice()).collect();
     let cont = contact_table(time.clone(), &contacts)?;
     write(&dir, &prefix, "contact", &settings, &cont)?;
+
+    // The figure: muscle forces by group and contact forces over the frames.
+    if args.no_figure {
+    } else if frames.len() < 2 {
+        eprintln!(
+            "arthro comak: note: {} frame(s): no figure (a time series needs 2)",
+            frames.len()
+        );
+    } else {
+        let title = format!(
+            "{}: {}, {:.2}-{:.2} s",
+            prefix,
+            settings
+                .model_file
+                .file_name()
+                .map_or_else(String::new, |f| f.to_string_lossy().into_owned()),
+            time[0],
+            time[time.len() - 1]
+        );
+        let mut note = |m: String| eprintln!("arthro comak: note: figure: {m}");
+        if let Some(svg) = comak_figure(
+            model,
+            inputs.loads.as_ref(),
+            &problem.muscle_names(),
+            &frames,
+            &title,
+            &mut note,
+        )? {
+            let path = dir.join(format!("{prefix}_figure.svg"));
+            write_text_atomic(&path, &svg)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+    }
 
     let failed: Vec<&FrameSolution> = frames.iter().filter(|f| !f.converged).collect();
     let total: f64 = frames.iter().map(|f| f.seconds).sum();

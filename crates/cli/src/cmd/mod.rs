@@ -1,6 +1,7 @@
 //! One module per subcommand; each only wires library crates together.
 
 pub mod comak;
+pub mod comak_figure;
 pub mod contact;
 pub mod filter;
 pub mod input;
