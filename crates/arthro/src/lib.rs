@@ -12,7 +12,7 @@
 //! | [`contact`] | `arthro-contact` | elastic-foundation contact |
 //! | [`scenarios`] | `arthro-scenarios` | the joint model, the trial driver ([`scenarios::simulate_trial`]), per-DOF control, springs, ligaments, the solver |
 //! | [`musculo`] | `arthro-musculo` | OpenSim models: the `.osim` reader, kinematics, muscle and ligament paths, inverse dynamics, cartilage contact (SI units) |
-//! | [`plot`] | `arthro-plot` | SVG figures of results: contact pressure maps with their colour bar |
+//! | [`plot`] | `arthro-plot` | SVG figures of results: contact pressure maps with their colour bar, time series on stacked panels |
 //! | [`nalgebra`] | `nalgebra` 0.35 | the linear algebra of every public type (`Vector3<f64>`, `Isometry3<f64>`, ...) |
 //!
 //! Every module is the named crate re-exported whole, so this one page is the manual: each

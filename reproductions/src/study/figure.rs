@@ -23,12 +23,13 @@ pub type Canvas<'a> = DrawingArea<SVGBackend<'a>, Shift>;
 /// What plotters' SVG backend returns when it cannot draw.
 pub type PlotError = DrawingAreaErrorKind<std::io::Error>;
 
-/// Blue, the first colour of every study (matplotlib's `tab:blue`).
-pub const BLUE: RGBColor = RGBColor(31, 119, 180);
+/// Blue, the first colour of every study (matplotlib's `tab:blue`, from arthro-plot's
+/// [`TAB10`](arthro::plot::TAB10) palette).
+pub const BLUE: RGBColor = arthro::plot::TAB10[0];
 /// Red, the second colour (`tab:red`).
-pub const RED: RGBColor = RGBColor(214, 39, 40);
+pub const RED: RGBColor = arthro::plot::TAB10[3];
 /// Green, the third colour (`tab:green`).
-pub const GREEN: RGBColor = RGBColor(44, 160, 44);
+pub const GREEN: RGBColor = arthro::plot::TAB10[2];
 
 /// The font of the figures' text.
 pub const FONT: &str = "sans-serif";

@@ -24,7 +24,9 @@ pub const STANCE_BODY: &str = "calcn_r";
 /// The figure's size, px.
 pub const FIGURE_PX: (u32, u32) = (1000, 720);
 
-/// The legend label of a contact pair by its force's name (lenhart2015's), or the name itself.
+/// The legend label of a contact pair by its force's name (lenhart2015's and its TKA
+/// version's), or the name itself. Only `tf_contact` is drawn with its medial and lateral
+/// shares.
 fn pair_label(name: &str) -> &str {
     match name {
         "tf_contact" => "tibiofemoral",
@@ -185,7 +187,13 @@ pub fn comak_figure(
         return Ok(None);
     }
     let (t0, t1) = (time[0], time[time.len() - 1]);
-    let stance = loads.map_or_else(Vec::new, |l| stance_intervals(model, l, note));
+    let stance = match loads {
+        Some(l) => stance_intervals(model, l, note),
+        None => {
+            note("no external loads: no stance band".into());
+            Vec::new()
+        }
+    };
     // The stance within the solved window, one legend entry however many intervals.
     let mut bands: Vec<Band> = stance
         .iter()
@@ -207,4 +215,95 @@ pub fn comak_figure(
         bands: &bands,
     };
     Ok(Some(time_series_svg(&figure, FIGURE_PX, Some(title))?))
+}
+
+#[cfg(test)]
+mod tests {
+    use std::path::PathBuf;
+
+    use arthro_contact::nalgebra::Vector3;
+    use arthro_musculo::comak::ContactSummary;
+
+    use super::*;
+
+    fn data(file: &str) -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join("../musculo/data/lenhart2015")
+            .join(file)
+    }
+
+    fn frame(time: f64, forces: Vec<f64>) -> FrameSolution {
+        FrameSolution {
+            time,
+            converged: true,
+            iterations: 1,
+            kkt_residual: 0.0,
+            primary_residual_max: 0.0,
+            secondary_residual_max: 0.0,
+            reserve_max: 0.0,
+            unsettled_subproblems: 0,
+            activations: vec![0.0; forces.len()],
+            muscle_forces: forces,
+            reserve_controls: Vec::new(),
+            q: Vec::new(),
+            qd: Vec::new(),
+            qdd: Vec::new(),
+            contacts: vec![ContactSummary {
+                name: "tf_contact".into(),
+                force: Vector3::new(0.0, 1000.0, 0.0),
+                medial_force: Vector3::new(0.0, 600.0, 0.0),
+                lateral_force: Vector3::new(0.0, 400.0, 0.0),
+                centre_of_pressure: None,
+                peak_pressure: 0.0,
+                area: 0.0,
+            }],
+            seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_right_stance_of_the_walking_loads_and_a_group_left_out_by_name() {
+        let model = arthro_musculo::read_model(data("lenhart2015.osim")).unwrap();
+        let loads =
+            ExternalLoads::read(&model, data("motion_data/overground_17_ext_loads.xml")).unwrap();
+        let mut notes = Vec::new();
+        let stance = stance_intervals(&model, &loads, &mut |m| notes.push(m));
+        // From the loads file itself (overground_17_grf.mot, ground_force_2_vy): the first
+        // sample above 20 N is at 1.263 s, the first below again at 1.942 s.
+        assert_eq!(stance.len(), 1, "{stance:?}");
+        let (s, e) = stance[0];
+        assert!(s > 1.262 && s <= 1.263, "{s}");
+        assert!((1.941..1.942).contains(&e), "{e}");
+        assert!(notes.is_empty(), "{notes:?}");
+        // A model without bfsh_r: no hamstrings line, and the note names the muscle.
+        let muscles: Vec<String> = [
+            "recfem_r",
+            "vasint_r",
+            "vaslat_r",
+            "vasmed_r",
+            "semimem_r",
+            "semiten_r",
+            "bflh_r",
+            "gasmed_r",
+            "gaslat_r",
+        ]
+        .iter()
+        .map(|m| m.to_string())
+        .collect();
+        let frames = [frame(1.25, vec![1.0; 9]), frame(1.30, vec![2.0; 9])];
+        let svg = comak_figure(&model, Some(&loads), &muscles, &frames, "t", &mut |m| {
+            notes.push(m)
+        })
+        .unwrap()
+        .unwrap();
+        assert_eq!(notes.len(), 1, "{notes:?}");
+        assert!(
+            notes[0].contains("lacks bfsh_r of the hamstrings"),
+            "{}",
+            notes[0]
+        );
+        assert!(!svg.contains("hamstrings") && svg.contains("quadriceps"));
+        assert!(svg.contains("tibiofemoral medial") && svg.contains("right stance"));
+        assert!(svg.contains("contact force (BW)"));
+    }
 }
