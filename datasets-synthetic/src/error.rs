@@ -35,6 +35,10 @@ pub enum Error {
     /// Reading or writing a trial file failed.
     #[error(transparent)]
     Data(#[from] arthro_data::DataError),
+    /// The musculoskeletal model or its trial files could not be read or evaluated (a missing
+    /// coordinate or body, an unreadable `.osim`, `.mot` or external-loads file).
+    #[error(transparent)]
+    Musculo(#[from] arthro_musculo::MusculoError),
     /// A file-system operation on a path failed.
     #[error("{path}: {source}")]
     Io {

@@ -33,6 +33,10 @@
 //! DIR/measured-kinematic-x0.5/dataset-stamp.txt  its Options::stamp, written last
 //! ```
 //!
+//! Beside these, [`squat`] makes a double-leg squat for an OpenSim model with lenhart2015's
+//! coordinate names (coordinates, ground reaction forces and external loads in OpenSim-JAM's
+//! walking layout, and the pelvis residuals of inverse dynamics on them).
+//!
 //! Every parameter and its source (or "our choice") is listed in the crate README.
 //!
 //! ```
@@ -53,6 +57,7 @@
 mod error;
 pub mod generate;
 pub mod measurement;
+pub mod squat;
 pub mod templates;
 pub mod truth;
 
