@@ -9,11 +9,14 @@
 //! 1. knee flexion `k(t)` from 5 to 80 to 5 deg, a minimum-jerk descent and ascent of 2 s each
 //!    (Flash and Hogan 1985: zero speed and acceleration at the start, the bottom and the end);
 //! 2. ankle dorsiflexion `0.3 (k - 5 deg)` on both sides (our choice, 22.5 deg at the bottom);
-//! 3. both hip flexions (equal), the six pelvis coordinates solved by Gauss-Newton so that three
-//!    points of each calcaneus (its origin, 5 cm along its x and along its z) stay where they
-//!    are in the model's default pose, and the whole-body centre of mass stays above the point
-//!    it is above in that pose (balance: the quasi-static centre of pressure cannot leave the
-//!    feet);
+//! 3. the two hip flexions (equal), the hip adductions and rotations (each side its own) and
+//!    the six pelvis coordinates solved by Gauss-Newton least squares so that four points of
+//!    each foot (the calcaneus origin, 5 cm along its x and along its z, the toes' origin) stay
+//!    where they are in the model's default pose, and the whole-body centre of mass stays
+//!    above the point it is above in that pose (balance: the quasi-static centre of pressure
+//!    cannot leave the feet). The adductions and rotations absorb the difference between the
+//!    two legs (lenhart2015's right knee has six coordinates, its left a one-coordinate knee);
+//!    what they cannot absorb is the foot slip [`SquatTrial::max_foot_slip_m`] reports;
 //! 4. every other coordinate at the model's default (the secondary knee coordinates, which
 //!    COMAK solves, the patellae, subtalar and toe joints, trunk and arms).
 //!
@@ -34,9 +37,7 @@ use arthro_musculo::{Kinematics, MusculoError};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::Error;
-
-/// Standard gravity, m/s^2 (the body weight of the ground reaction force).
-pub const STANDARD_GRAVITY: f64 = 9.80665;
+use crate::templates::GRAVITY;
 
 /// The squat's shape and sampling.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -68,7 +69,9 @@ impl Default for SquatOptions {
 
 impl SquatOptions {
     /// Knee flexion at time `t` (s), deg: minimum-jerk `10u^3 - 15u^4 + 6u^5` down over the
-    /// first half, mirrored back up over the second.
+    /// first half (`u = 2t / duration`), mirrored back up over the second (Flash and Hogan
+    /// 1985's point-to-point profile: zero speed and acceleration at the start, the bottom and
+    /// the end).
     pub fn knee_deg(&self, t: f64) -> f64 {
         let half = 0.5 * self.duration_s;
         let u = if t <= half {
@@ -124,6 +127,7 @@ struct Indices {
     hip_add_rot: [usize; 4],
     ankle: [usize; 2],
     calcn: [usize; 2],
+    toes: [usize; 2],
 }
 
 fn coordinate(model: &Model, name: &str) -> Result<usize, Error> {
@@ -170,12 +174,14 @@ impl Indices {
             ],
             ankle: [c("ankle_flex_r")?, c("ankle_flex_l")?],
             calcn: [body(model, "calcn_r")?, body(model, "calcn_l")?],
+            toes: [body(model, "toes_r")?, body(model, "toes_l")?],
         })
     }
 }
 
 /// The points of a calcaneus held fixed in ground (its frame, m): the origin and 5 cm along its
-/// x and z axes (our choice: three points fix the foot's six degrees of freedom).
+/// x and z axes (our choice: three points fix the foot's six degrees of freedom); the toes'
+/// origin is held too.
 pub const FOOT_POINTS: [[f64; 3]; 3] = [[0.0, 0.0, 0.0], [0.05, 0.0, 0.0], [0.0, 0.0, 0.05]];
 
 /// Whole-body centre of mass (m) and total mass (kg) at a pose.
@@ -232,10 +238,14 @@ pub fn generate_squat(model: &Model, options: &SquatOptions) -> Result<SquatTria
         q[c] -= mid[k];
     }
     let kin = Kinematics::new(model, &q)?;
-    let points: Vec<(usize, Vector3<f64>)> = ix
-        .calcn
-        .iter()
-        .flat_map(|&b| FOOT_POINTS.iter().map(move |p| (b, Vector3::from(*p))))
+    let points: Vec<(usize, Vector3<f64>)> = (0..2)
+        .flat_map(|s| {
+            let calcn = ix.calcn[s];
+            FOOT_POINTS
+                .iter()
+                .map(move |p| (calcn, Vector3::from(*p)))
+                .chain(std::iter::once((ix.toes[s], Vector3::zeros())))
+        })
         .collect();
     let anchors: Vec<Vector3<f64>> = points
         .iter()
@@ -261,8 +271,8 @@ pub fn generate_squat(model: &Model, options: &SquatOptions) -> Result<SquatTria
         max_foot_slip_m: 0.0,
         max_com_offset_m: 0.0,
     };
-    let calcn_z = [anchors[0].z, anchors[3].z];
-    let weight = mass * STANDARD_GRAVITY;
+    let calcn_z = [anchors[0].z, anchors[FOOT_POINTS.len() + 1].z];
+    let weight = mass * GRAVITY;
     for i in 0..n {
         let t = i as f64 * options.step_s;
         let knee = options.knee_deg(t);
@@ -381,21 +391,21 @@ pub fn write_squat(dir: &Path, model: &Model, trial: &SquatTrial) -> Result<Vec<
         let column = |f: &dyn Fn(&[FootLoad; 2]) -> f64| trial.feet.iter().map(f).collect();
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             grf.push_channel(
-                &format!("ground_force_{plate}_v{axis}"),
+                format!("ground_force_{plate}_v{axis}"),
                 "N",
                 column(&|f| f[side].force[k]),
             )?;
         }
         for (k, axis) in ["x", "y", "z"].iter().enumerate() {
             grf.push_channel(
-                &format!("ground_force_{plate}_p{axis}"),
+                format!("ground_force_{plate}_p{axis}"),
                 "m",
                 column(&|f| f[side].point[k]),
             )?;
         }
         for axis in ["x", "y", "z"] {
             grf.push_channel(
-                &format!("ground_torque_{plate}_{axis}"),
+                format!("ground_torque_{plate}_{axis}"),
                 "N m",
                 vec![0.0; trial.time.len()],
             )?;
