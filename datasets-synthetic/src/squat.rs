@@ -531,6 +531,6 @@ pub fn write_pelvis_residuals(path: &Path, r: &PelvisResiduals) -> Result<(), Er
     Ok(write_text_atomic(path, &text)?)
 }
 
-/// The residuals file [`write_pelvis_residuals`] is given by the command line, in the output
-/// directory.
+/// The name of the pelvis residuals file `datasets-synthetic --squat` writes (with
+/// [`write_pelvis_residuals`]) beside the trial's files.
 pub const RESIDUALS_FILE: &str = "squat_pelvis_residuals.csv";
