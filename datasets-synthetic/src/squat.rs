@@ -29,11 +29,11 @@
 use std::path::{Path, PathBuf};
 
 use arthro_data::{StorageFormat, StorageHeader, Trial, write_storage, write_text_atomic};
+use arthro_musculo::Kinematics;
 use arthro_musculo::external_loads::ExternalLoads;
 use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::model::{Model, MotionType};
 use arthro_musculo::motion::CoordinateTrajectory;
-use arthro_musculo::{Kinematics, MusculoError};
 use nalgebra::{DMatrix, DVector, Vector3};
 
 use crate::error::Error;
@@ -130,23 +130,26 @@ struct Indices {
     toes: [usize; 2],
 }
 
+fn missing(model: &Model, kind: &str, name: &str) -> Error {
+    Error::InvalidOption {
+        name: "model",
+        message: format!(
+            "{}: the squat needs the {kind} `{name}` (lenhart2015's names), which the model lacks",
+            model.source.display()
+        ),
+    }
+}
+
 fn coordinate(model: &Model, name: &str) -> Result<usize, Error> {
-    model.coordinate_index(name).ok_or_else(|| {
-        MusculoError::UnknownName {
-            kind: "coordinate",
-            name: format!("{name} (in {})", model.source.display()),
-        }
-        .into()
-    })
+    model
+        .coordinate_index(name)
+        .ok_or_else(|| missing(model, "coordinate", name))
 }
 
 fn body(model: &Model, name: &str) -> Result<usize, Error> {
     let b = model
         .body_index(name)
-        .ok_or_else(|| MusculoError::UnknownName {
-            kind: "body",
-            name: format!("{name} (in {})", model.source.display()),
-        })?;
+        .ok_or_else(|| missing(model, "body", name))?;
     // Frames: 0 is the ground, then one per body in body order (arthro-musculo's `Model`).
     debug_assert_eq!(model.frames[b].body, b);
     Ok(b)
@@ -213,9 +216,10 @@ fn com_x_jacobian(kin: &Kinematics, mass: f64) -> Vec<f64> {
 /// Generates the squat for `model`.
 ///
 /// # Errors
-/// [`Error::Musculo`] for a coordinate or body the squat needs that the model lacks;
-/// [`Error::InvalidOption`] for a non-positive duration or step, or a pose the solver cannot
-/// reach (the message names the frame and the residual).
+/// [`Error::InvalidOption`] for a coordinate or body the squat needs that the model lacks (the
+/// message names the model file and the name), a non-positive duration or step, or a frame
+/// whose least-squares fit does not converge (the message names the frame and the residual);
+/// [`Error::Musculo`] if the model's kinematics fail.
 pub fn generate_squat(model: &Model, options: &SquatOptions) -> Result<SquatTrial, Error> {
     if !(options.duration_s > 0.0 && options.step_s > 0.0) {
         return Err(Error::InvalidOption {

@@ -328,3 +328,25 @@ fn a_still_pose_under_its_quasi_static_load_leaves_no_residual() {
     // Rounding of 600 N forces and of degrees written in shortest round-trip form.
     assert!(max.iter().all(|&v| v < 1e-8), "{max:?}");
 }
+
+#[test]
+fn a_model_without_lenhart2015s_names_is_refused_by_name() {
+    let osim = r#"<OpenSimDocument Version="40000"><Model name="arm">
+      <BodySet><objects>
+        <Body name="forearm"><mass>1</mass><mass_center>0 -0.2 0</mass_center>
+          <inertia>0.01 0.001 0.01 0 0 0</inertia></Body>
+      </objects></BodySet>
+      <JointSet><objects>
+        <PinJoint name="elbow">
+          <socket_parent_frame>/ground</socket_parent_frame>
+          <socket_child_frame>/bodyset/forearm</socket_child_frame>
+          <coordinates><Coordinate name="flex"><range>0 2.5</range></Coordinate></coordinates>
+        </PinJoint>
+      </objects></JointSet>
+    </Model></OpenSimDocument>"#;
+    let model = arthro_musculo::parse_model(osim, Path::new("arm.osim")).unwrap();
+    let e = generate_squat(&model, &SquatOptions::default())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("arm.osim") && e.contains("`pelvis_tilt`"), "{e}");
+}
