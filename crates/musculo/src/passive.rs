@@ -110,7 +110,11 @@ pub struct PassiveFlexionOptions {
     pub force_tolerance: f64,
     /// Largest Newton step of a converged angle, rad or m (default 1e-6).
     pub step_tolerance: f64,
-    /// Newton iterations allowed per angle (default 100).
+    /// Newton iterations allowed per angle (default 400: the settle step takes full Newton
+    /// steps within its trust region, without a line search, and from a start that overlaps
+    /// the contact (the TKA model at 7 deg tibial slope: the inlay's anterior rim 2.4 mm into
+    /// the femoral component at the default pose) it needs about 200 at the first angle; the
+    /// later angles, warm-started, need about 10).
     pub max_iterations: u32,
     /// Every muscle's force as a fraction of its maximum isometric force, along its path
     /// (COMAK's muscle force, no force-length or passive terms); default 0.02, the constant
@@ -130,7 +134,7 @@ impl Default for PassiveFlexionOptions {
             held: Vec::new(),
             force_tolerance: 1e-3,
             step_tolerance: 1e-6,
-            max_iterations: 100,
+            max_iterations: 400,
             muscle_activation: 0.02,
         }
     }

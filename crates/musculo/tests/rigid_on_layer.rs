@@ -83,6 +83,16 @@ fn swapped(text: String) -> String {
     )
 }
 
+/// `mesh` without the triangles `drop` (sorted indices): the layer the pair builds once its
+/// folded triangles are left out (`ArticularContactModel::folded_layer_triangles`).
+fn without(mesh: &TriMesh, drop: &[usize]) -> TriMesh {
+    let kept = (0..mesh.len())
+        .filter(|t| drop.binary_search(t).is_err())
+        .map(|t| mesh.triangles()[t])
+        .collect();
+    TriMesh::new(mesh.vertices().to_vec(), kept).unwrap()
+}
+
 fn wrench6(f: &Vector3<f64>, m: &Vector3<f64>) -> Vector6<f64> {
     Vector6::new(f.x, f.y, f.z, m.x, m.y, m.z)
 }
@@ -197,7 +207,7 @@ fn the_kind_follows_the_convention_and_says_why() {
 }
 
 /// The pair's results equal those of an arthro-contact `ContactModel` built here from the same
-/// STL files (metres read as millimetres), the inlay's 3 mm, 463 MPa and Poisson 0.45 (the
+/// STL files (metres read as millimetres; the inlay without its two folded triangles), the inlay's 3 mm, 463 MPa and Poisson 0.45 (the
 /// linear law without the thickness bound, as OpenSim-JAM's), the 20 mm window, at the relative pose computed here from the model's body poses: a check of
 /// the frame and unit plumbing (the contact pass itself is the same code by construction).
 #[test]
@@ -215,9 +225,14 @@ fn rigid_on_layer_equals_a_standalone_contact_model() {
             .unwrap()
             .0
     };
+    // The CAMS inlay's two folded triangles (1449, 7543) are left out, as the pair does.
+    assert_eq!(tf.folded_layer_triangles(), &[1449, 7543]);
     let standalone = ContactModel::new(
         InsertLayer::new(
-            &read("tibia_inlay_JWI_contact.stl"),
+            &without(
+                &read("tibia_inlay_JWI_contact.stl"),
+                tf.folded_layer_triangles(),
+            ),
             Thickness::Uniform(3.0),
         )
         .unwrap(),
@@ -311,7 +326,10 @@ fn cartilage_pair_tends_to_rigid_on_layer_as_the_modulus_ratio_grows() {
             .0
     };
     let (inlay, femur) = (
-        read("tibia_inlay_JWI_contact.stl"),
+        without(
+            &read("tibia_inlay_JWI_contact.stl"),
+            tf.folded_layer_triangles(),
+        ),
         read("femur_implant_Mplus_JWI_contact.stl"),
     );
     let mut last = f64::INFINITY;

@@ -55,8 +55,8 @@ pub struct Args {
     /// Every muscle's force as a fraction of its maximum isometric force (0: no muscles).
     #[arg(long, default_value_t = 0.02)]
     pub muscle_activation: f64,
-    /// Newton iterations per angle.
-    #[arg(long, default_value_t = 100)]
+    /// Newton iterations per angle (a first angle that starts in overlap needs about 200).
+    #[arg(long, default_value_t = 400)]
     pub max_iterations: u32,
     /// Recalibrate the ligaments' slack lengths to this strain at full extension first
     /// (Guo et al. 2024: 0.02).

@@ -299,9 +299,9 @@ pub struct ContactSummary {
     pub name: String,
     /// Total force on the casting mesh (tibia, patella), its frame, N.
     pub force: Vector3<f64>,
-    /// The share of the elements with centroid `z < 0` in the casting frame (medial for a
-    /// right knee, whose frames have `z` lateral), N: casting triangles of a cartilage pair,
-    /// layer triangles of a rigid-on-layer pair.
+    /// The share of the elements with centroid `z < 0` in the casting mesh's body frame
+    /// (medial for a right knee, whose body frames have `z` lateral), N: casting triangles of
+    /// a cartilage pair, layer triangles of a rigid-on-layer pair.
     pub medial_force: Vector3<f64>,
     /// The share of the elements with centroid `z >= 0` (lateral for a right knee), N.
     pub lateral_force: Vector3<f64>,

@@ -95,6 +95,32 @@ pub struct ArticularContactModel {
     target_in_frame: Isometry3<f64>,
     classification: ContactClassification,
     pair: Pair,
+    sides: SideSplit,
+}
+
+/// How a pair's elements are split into medial and lateral: by the sign of the element
+/// centroid's `z` in the casting mesh's **body** frame (OpenSim's right-leg body frames have
+/// `z` lateral; a mesh frame may be turned in its body, as the CAMS-Knee components are).
+/// In casting-mesh-frame millimetres, `z_body = axis . c + offset`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct SideSplit {
+    axis: Vector3<f64>,
+    offset: f64,
+}
+
+impl SideSplit {
+    /// From a mesh frame's pose in its body (m).
+    fn of_mesh(mesh_in_body: &Isometry3<f64>) -> Self {
+        Self {
+            axis: mesh_in_body.rotation.inverse() * Vector3::z(),
+            offset: mesh_in_body.translation.vector.z * MM,
+        }
+    }
+
+    /// The body-frame `z` (mm) of a point `c` of the mesh frame (mm): medial below 0.
+    pub(crate) fn body_z(&self, c: &Vector3<f64>) -> f64 {
+        self.axis.dot(c) + self.offset
+    }
 }
 
 /// The contact crate's model of a pair, by kind.
@@ -119,7 +145,7 @@ pub enum PairResult {
     /// The cartilage pair's (casting frame; per casting triangle).
     Cartilage(CartilageResult),
     /// The rigid-on-layer model's (layer mesh frame, wrench on the layer; per layer triangle;
-    /// compartments by the layer frame's `z`: medial below 0).
+    /// compartments by the `z` of the layer's body frame: medial below 0).
     RigidOnLayer(Box<ContactResult>),
 }
 
@@ -167,7 +193,8 @@ pub struct CastingFrameResult {
     /// Number of elements in contact.
     pub contacting: usize,
     /// The share of [`Self::force`] of the elements whose centroid has `z < 0` in the casting
-    /// frame (medial for a right knee, whose OpenSim frames have `z` lateral) (N).
+    /// mesh's body frame (medial for a right knee, whose OpenSim body frames have `z`
+    /// lateral; the mesh frame may be turned in its body) (N).
     pub medial_force: Vector3<f64>,
     /// The share of the elements with centroid `z >= 0` (lateral for a right knee) (N).
     pub lateral_force: Vector3<f64>,
@@ -177,14 +204,14 @@ pub struct CastingFrameResult {
 
 impl CastingFrameResult {
     /// From a cartilage pair's result (its casting mesh for the split).
-    fn from_cartilage(r: CartilageResult, casting: &CartilageMesh) -> Self {
+    fn from_cartilage(r: CartilageResult, casting: &CartilageMesh, sides: &SideSplit) -> Self {
         let (mut medial_force, mut lateral_force) = (Vector3::zeros(), Vector3::zeros());
         for (i, &p) in r.pressure.iter().enumerate() {
             if p <= 0.0 {
                 continue;
             }
             let f = casting.normal(i) * (-p * casting.area(i));
-            if casting.centroid(i).z < 0.0 {
+            if sides.body_z(&casting.centroid(i)) < 0.0 {
                 medial_force += f;
             } else {
                 lateral_force += f;
@@ -305,6 +332,8 @@ impl ArticularContactModel {
         let target = &model.contact_meshes[c.target_mesh];
         let classification = ContactClassification::of(model, c);
         let proximity = [c.proximity_range[0] * MM, c.proximity_range[1] * MM];
+        let in_body = |m: &ContactMesh| model.frames[m.frame].in_body * m.in_frame;
+        let sides = SideSplit::of_mesh(&in_body(casting));
         let pair = match classification.kind {
             ContactKind::CartilageOnCartilage => {
                 let law = CartilageLaw::from_opensim(
@@ -338,6 +367,7 @@ impl ArticularContactModel {
                 Pair::RigidOnLayer(Box::new(
                     rigid::RigidOnLayer::new(
                         &layer_mesh,
+                        SideSplit::of_mesh(&in_body(l)),
                         h,
                         l.elastic_modulus * 1e-6,
                         l.poissons_ratio,
@@ -359,6 +389,7 @@ impl ArticularContactModel {
             target_in_frame: target.in_frame,
             classification,
             pair,
+            sides,
         })
     }
 
@@ -389,6 +420,16 @@ impl ArticularContactModel {
         }
     }
 
+    /// The layer mesh's triangles left out of a rigid-on-layer pair's elements (indices into
+    /// the layer's mesh file): the folded and degenerate ones, which face against the layer
+    /// (the rule and why: `contact::rigid::folded_triangles`). Empty for a cartilage pair.
+    pub fn folded_layer_triangles(&self) -> &[usize] {
+        match &self.pair {
+            Pair::RigidOnLayer(p) => &p.folded,
+            Pair::Cartilage(_) => &[],
+        }
+    }
+
     /// A fresh warm-start cache.
     pub fn new_cache(&self) -> ArticularContactCache {
         match &self.pair {
@@ -414,11 +455,14 @@ impl ArticularContactModel {
                 } else {
                     (p.evaluate(pose, cache).map_err(|x| e(&x))?, None)
                 };
-                Ok((CastingFrameResult::from_cartilage(r, p.casting()), d))
+                Ok((
+                    CastingFrameResult::from_cartilage(r, p.casting(), &self.sides),
+                    d,
+                ))
             }
-            (Pair::RigidOnLayer(p), ArticularContactCache::RigidOnLayer(cache)) => {
-                p.evaluate(pose, cache, derivative).map_err(|x| e(&x))
-            }
+            (Pair::RigidOnLayer(p), ArticularContactCache::RigidOnLayer(cache)) => p
+                .evaluate(pose, cache, derivative, &self.sides)
+                .map_err(|x| e(&x)),
             _ => Err(e(
                 &"the cache is of the other kind of pair (use this pair's new_cache)",
             )),

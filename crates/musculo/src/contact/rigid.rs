@@ -15,13 +15,37 @@ use arthro_geometry::TriMesh;
 use nalgebra::{Isometry3, Matrix6, Point3, Vector3};
 
 use super::kind::PairMesh;
-use super::{CastingFrameResult, PairResult};
+use super::{CastingFrameResult, PairResult, SideSplit};
 
 /// The rigid-on-layer model of a pair and which mesh is rigid.
 #[derive(Debug, Clone)]
 pub(crate) struct RigidOnLayer {
     pub model: ContactModel<LinearLaw>,
     pub rigid: PairMesh,
+    /// The layer mesh's triangles left out of the elements ([`folded_triangles`]), as
+    /// indices into the mesh file.
+    pub folded: Vec<usize>,
+}
+
+/// The triangles of a layer mesh that face against the layer: whose normal (by winding) has
+/// a negative component along the mesh's area-weighted mean normal `sum_t A_t n_t`, or that
+/// are degenerate ([`arthro_geometry::mesh::is_degenerate`]).
+///
+/// Why they are left out of the elements: an insert's or a button's contact surface is a
+/// height field seen from the component (its elements face the rigid surface, out of the
+/// layer), so a triangle facing away from it is a fold of the mesh, not a surface the
+/// component can press on; the elastic foundation casts each element along its own normal,
+/// and along a fold's normal it finds the component's far side, a depth not of the layer
+/// (the CAMS-Knee Innex inlay has two such triangles on its anterior rim, 0.001 and 0.002
+/// mm^2, which alone set the peak pressure there at thousands of MPa).
+pub(crate) fn folded_triangles(layer: &TriMesh) -> Vec<usize> {
+    let mean: Vector3<f64> = (0..layer.len()).map(|t| layer.area_vector(t)).sum();
+    (0..layer.len())
+        .filter(|&t| {
+            arthro_geometry::mesh::is_degenerate(&layer.corners(t))
+                || layer.area_vector(t).dot(&mean) < 0.0
+        })
+        .collect()
 }
 
 impl RigidOnLayer {
@@ -30,6 +54,7 @@ impl RigidOnLayer {
     /// the search window (mm: the pair's `max_proximity`).
     pub fn new(
         layer: &TriMesh,
+        layer_sides: SideSplit,
         thickness: Thickness,
         modulus: f64,
         poisson: f64,
@@ -38,10 +63,29 @@ impl RigidOnLayer {
         window: f64,
     ) -> Result<Self, String> {
         let err = |e: arthro_contact::ContactError| e.to_string();
-        // Compartments by the layer frame's z (lateral for a right knee's OpenSim frames).
+        let folded = folded_triangles(layer);
+        let kept = if folded.is_empty() {
+            layer.clone()
+        } else {
+            let mut drop = folded.iter().copied().peekable();
+            let triangles = (0..layer.len())
+                .filter(|&t| {
+                    let f = drop.peek() == Some(&t);
+                    if f {
+                        drop.next();
+                    }
+                    !f
+                })
+                .map(|t| layer.triangles()[t])
+                .collect();
+            TriMesh::new(layer.vertices().to_vec(), triangles).map_err(|e| e.to_string())?
+        };
+        let layer = &kept;
+        // Compartments by the z of the layer's body frame (lateral for a right knee's
+        // OpenSim frames).
         let tags: Vec<Compartment> = (0..layer.len())
             .map(|t| {
-                if layer.centroid(t).z < 0.0 {
+                if layer_sides.body_z(&layer.centroid(t).coords) < 0.0 {
                     Compartment::Medial
                 } else {
                     Compartment::Lateral
@@ -70,7 +114,11 @@ impl RigidOnLayer {
             ..ContactOptions::default()
         })
         .map_err(err)?;
-        Ok(Self { model, rigid })
+        Ok(Self {
+            model,
+            rigid,
+            folded,
+        })
     }
 
     /// The contact crate's pose (rigid frame in layer frame) from `P`, the target in the
@@ -90,6 +138,7 @@ impl RigidOnLayer {
         p: &Isometry3<f64>,
         cache: &mut ContactCache,
         derivative: bool,
+        sides: &SideSplit,
     ) -> Result<(CastingFrameResult, Option<Matrix6<f64>>), String> {
         let pose = self.rigid_in_layer(p);
         let (r, dl) = if derivative {
@@ -118,13 +167,14 @@ impl RigidOnLayer {
             ));
         }
         Ok(match self.rigid {
-            PairMesh::Target => (self.layer_casting(r), dl),
-            PairMesh::Casting => self.layer_target(p, r, dl),
+            PairMesh::Target => (self.layer_casting(r, sides), dl),
+            PairMesh::Casting => self.layer_target(p, r, dl, sides),
         })
     }
 
     /// The medial and lateral force on the casting mesh: per element with pressure, its force
-    /// mapped by `force`, split by the sign of its centroid's casting-frame `z` from `centre`.
+    /// mapped by `force`, split by the sign of its centroid's casting-body-frame `z` from
+    /// `centre` ([`SideSplit`]).
     fn split(
         &self,
         r: &ContactResult,
@@ -148,8 +198,8 @@ impl RigidOnLayer {
     }
 
     /// The layer is the casting mesh: its frame is the casting frame.
-    fn layer_casting(&self, r: ContactResult) -> CastingFrameResult {
-        let (medial_force, lateral_force) = self.split(&r, |f| f, |c| c.z);
+    fn layer_casting(&self, r: ContactResult, sides: &SideSplit) -> CastingFrameResult {
+        let (medial_force, lateral_force) = self.split(&r, |f| f, |c| sides.body_z(&c));
         CastingFrameResult {
             force: r.wrench.force,
             moment: r.wrench.moment,
@@ -171,6 +221,7 @@ impl RigidOnLayer {
         p: &Isometry3<f64>,
         r: ContactResult,
         dl: Option<Matrix6<f64>>,
+        sides: &SideSplit,
     ) -> (CastingFrameResult, Option<Matrix6<f64>>) {
         let rot = p.rotation.to_rotation_matrix().into_inner();
         let t = p.translation.vector;
@@ -207,8 +258,11 @@ impl RigidOnLayer {
             }
             d
         });
-        let (medial_force, lateral_force) =
-            self.split(&r, |f| -(rot * f), |c| (p * Point3::from(c)).z);
+        let (medial_force, lateral_force) = self.split(
+            &r,
+            |f| -(rot * f),
+            |c| sides.body_z(&(p * Point3::from(c)).coords),
+        );
         (
             CastingFrameResult {
                 force,
@@ -224,5 +278,42 @@ impl RigidOnLayer {
             },
             d,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A 2 x 2 grid of squares in z = 0 facing +z (8 triangles), one of them wound the other
+    /// way and one a sliver: the flipped one and the zero-area one are the folded ones, by
+    /// their normals (not by their size).
+    #[test]
+    fn folded_triangles_are_the_ones_facing_against_the_layer() {
+        let mut v = Vec::new();
+        for j in 0..3 {
+            for i in 0..3 {
+                v.push(Point3::new(i as f64, j as f64, 0.0));
+            }
+        }
+        let mut t = Vec::new();
+        for j in 0..2u32 {
+            for i in 0..2u32 {
+                let a = j * 3 + i;
+                t.push([a, a + 1, a + 4]);
+                t.push([a, a + 4, a + 3]);
+            }
+        }
+        t[5].swap(1, 2);
+        let flat = TriMesh::new(v.clone(), t.clone()).unwrap();
+        assert_eq!(folded_triangles(&flat), vec![5]);
+        // A thin but properly wound triangle stays; a collinear one goes.
+        v.push(Point3::new(0.5, 1e-4, 0.0));
+        v.push(Point3::new(1.5, 0.0, 0.0));
+        let n = v.len() as u32;
+        t.push([0, n - 1, n - 2]);
+        t.push([0, 1, 2]);
+        let m = TriMesh::new(v, t).unwrap();
+        assert_eq!(folded_triangles(&m), vec![5, 9]);
     }
 }

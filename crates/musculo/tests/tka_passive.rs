@@ -1,0 +1,110 @@
+//! Passive flexion on the TKA version of lenhart2015 (`arthro_musculo::tka`, built here into a
+//! temporary folder), on a coarse sweep (0, 30, 60, 90 deg) to keep CI short.
+//!
+//! - Every angle converges, at 0 deg tibial slope and at 7 deg, where the inlay's anterior
+//!   rim starts 2.4 mm inside the femoral component at the default pose.
+//! - The tibiofemoral contact carries load on the medial condyle at every angle and on both
+//!   condyles at 0 and 30 deg (measured: the lateral condyle unloads from about 60 deg, see
+//!   the crate README); the patellofemoral contact carries load at 30, 60 and 90 deg and
+//!   grows from 30 to 90 deg.
+//! - The CAMS-Knee Innex inlay's folded triangles, left out of the layer, are the two found
+//!   independently with numpy (normals against the area-weighted mean normal: triangles 1449
+//!   and 7543 of `tibia_inlay_JWI_contact.stl`, 0.0021 and 0.0011 mm^2); with them gone the
+//!   peak pressure stays below the 50 MPa of UHMWPE's compressive strength (before, 1065 to
+//!   3789 MPa at 30-90 deg on those two triangles).
+
+mod common;
+
+use std::path::PathBuf;
+
+use arthro_geometry::PatellarButtonParams;
+use arthro_musculo::contact::ArticularContactModel;
+use arthro_musculo::passive::{PassiveFlexion, PassiveFlexionOptions};
+use arthro_musculo::read_model;
+use arthro_musculo::tka::{TkaImplant, TkaPlacement, build_tka_model};
+
+fn cams_dir() -> Option<PathBuf> {
+    let d = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("data/cams-innex");
+    if d.join("cams_Mplus_right_contact.osim").exists() {
+        return Some(d);
+    }
+    assert!(
+        !std::env::var("CI").is_ok_and(|v| v == "true"),
+        "the CAMS-Knee Innex surfaces are missing (CI=true: fails)"
+    );
+    None
+}
+
+fn sweep(slope_deg: f64) {
+    let (Some(lenhart), Some(cams)) = (common::lenhart_osim(), cams_dir()) else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant)
+        .unwrap()
+        .with_tibial_slope(slope_deg.to_radians());
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let model = read_model(&built.osim).unwrap();
+    let tf = ArticularContactModel::from_model(&model, "tf_contact").unwrap();
+    assert_eq!(tf.folded_layer_triangles(), &[1449, 7543]);
+    let pf = ArticularContactModel::from_model(&model, "pf_contact").unwrap();
+    assert!(pf.folded_layer_triangles().is_empty());
+    let mut run = PassiveFlexion::new(
+        &model,
+        PassiveFlexionOptions {
+            start: 0.0,
+            stop: 90f64.to_radians(),
+            step: 30f64.to_radians(),
+            ..PassiveFlexionOptions::default()
+        },
+    )
+    .unwrap();
+    let frames = run.run(|_, _, _| {}).unwrap();
+    assert_eq!(frames.len(), 4);
+    let mut pf_force = Vec::new();
+    for f in &frames {
+        let deg = f.flexion.to_degrees();
+        let tf = &f.contacts[0];
+        let pf = &f.contacts[1];
+        println!(
+            "slope {slope_deg} deg, {deg:.0} deg: {} iterations, tf {:.1} N (medial {:.1}, \
+             lateral {:.1}), peak {:.1} MPa, {:.1} mm^2; pf {:.1} N, peak {:.1} MPa",
+            f.iterations,
+            tf.force.norm(),
+            tf.medial_force.norm(),
+            tf.lateral_force.norm(),
+            tf.peak_pressure * 1e-6,
+            tf.area * 1e6,
+            pf.force.norm(),
+            pf.peak_pressure * 1e-6
+        );
+        assert!(f.converged, "{deg} deg did not converge");
+        assert_eq!(tf.name, "tf_contact");
+        assert_eq!(pf.name, "pf_contact");
+        assert!(tf.medial_force.norm() > 50.0, "{deg} deg: medial unloaded");
+        if deg < 45.0 {
+            assert!(
+                tf.lateral_force.norm() > 50.0,
+                "{deg} deg: lateral unloaded"
+            );
+        }
+        assert!(tf.peak_pressure < 50e6 && pf.peak_pressure < 50e6);
+        if deg > 15.0 {
+            assert!(pf.force.norm() > 50.0, "{deg} deg: no patellofemoral load");
+        }
+        pf_force.push(pf.force.norm());
+    }
+    assert!(pf_force[3] > pf_force[1]);
+}
+
+#[test]
+fn tka_passive_flexion_slope_0() {
+    sweep(0.0);
+}
+
+#[test]
+fn tka_passive_flexion_slope_7() {
+    sweep(7.0);
+}
