@@ -366,8 +366,7 @@ impl ArticularContactModel {
                 let rigid_mesh = load(&r.name, &r.mesh_file, &r.scale_factors)?;
                 Pair::RigidOnLayer(Box::new(
                     rigid::RigidOnLayer::new(
-                        &layer_mesh,
-                        SideSplit::of_mesh(&in_body(l)),
+                        (&layer_mesh, SideSplit::of_mesh(&in_body(l))),
                         h,
                         l.elastic_modulus * 1e-6,
                         l.poissons_ratio,

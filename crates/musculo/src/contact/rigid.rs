@@ -50,11 +50,10 @@ pub(crate) fn folded_triangles(layer: &TriMesh) -> Vec<usize> {
 
 impl RigidOnLayer {
     /// The model from the layer mesh (own frame, mm, normals by winding out of the layer)
-    /// with its thickness, modulus (MPa) and Poisson ratio, the rigid mesh (own frame, mm) and
+    /// and its side split, with its thickness, modulus (MPa) and Poisson ratio, the rigid mesh (own frame, mm) and
     /// the search window (mm: the pair's `max_proximity`).
     pub fn new(
-        layer: &TriMesh,
-        layer_sides: SideSplit,
+        (layer, layer_sides): (&TriMesh, SideSplit),
         thickness: Thickness,
         modulus: f64,
         poisson: f64,
