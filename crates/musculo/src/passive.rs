@@ -61,6 +61,7 @@
 //! (tried, not kept) stalls there too. The result says whether the tolerance was met; it is never assumed.
 //! [`apply_slack_lengths`] writes the new values into a [`Model`].
 
+use std::path::Path;
 use std::time::Instant;
 
 use crate::contact::ArticularContactCache;
@@ -69,9 +70,22 @@ use crate::comak::eval::{Evaluator, FrameState};
 use crate::comak::{ContactSummary, SettleLimits, settle_static, summarize_contact};
 use crate::error::{MusculoError, Result};
 use crate::model::{Model, MotionType};
+use crate::osim::write::{ComponentRef, EditReport, OsimEdit, write_edited_model};
 
 /// lenhart2015's knee flexion coordinate.
 pub const LENHART_FLEXION: &str = "knee_flex_r";
+
+/// The name prefixes of lenhart2015's bundles that Guo et al. 2024 recalibrate to 2 % strain
+/// at full extension, for [`RecalibrationOptions::bundles`]: the superficial, deep and
+/// posterior (posterior oblique) MCL (`MCLs`, `MCLd`, `MCLp`), the iliotibial band (`ITB`), the
+/// posterior capsule (`pCAP`), the popliteofibular ligament (`PFL`), the LCL, and the medial
+/// and lateral patellofemoral ligaments (`mPFL`, `lPFL`): the paper's list of ligaments
+/// without the patellar tendon (`PT`), which it models as a ligament but whose strain at
+/// extension is set by the quadriceps' pull, not by its slack length (recalibrating it with
+/// the others keeps the iteration from converging). 48 bundles on lenhart2015.
+pub const GUO2024_RECALIBRATED: [&str; 9] = [
+    "MCLs", "MCLd", "MCLp", "ITB", "pCAP", "PFL", "LCL", "mPFL", "lPFL",
+];
 
 /// lenhart2015's secondary coordinates: five tibiofemoral, six patellofemoral.
 pub const LENHART_SECONDARY: [&str; 11] = [
@@ -569,4 +583,33 @@ pub fn apply_slack_lengths(model: &mut Model, recalibration: &Recalibration) -> 
         model.ligaments[i].slack_length = l0;
     }
     Ok(())
+}
+
+/// Writes `source` (the `.osim` the recalibration ran on) to `out` with the recalibrated
+/// bundles' `slack_length` set to [`Recalibration::slack_after`] (m, Rust's shortest
+/// round-trip spelling) and every other byte kept ([`crate::osim::write`]). Relative mesh
+/// paths resolve against `out`'s folder: write beside the source, or copy its meshes.
+///
+/// # Errors
+/// Those of [`write_edited_model`] (the source unreadable, a bundle not in it, `out` not
+/// writable).
+pub fn write_recalibrated_osim(
+    source: &Path,
+    out: &Path,
+    recalibration: &Recalibration,
+) -> Result<EditReport> {
+    let r = recalibration;
+    let edits: Vec<OsimEdit> = r
+        .names
+        .iter()
+        .zip(&r.slack_after)
+        .zip(&r.recalibrated)
+        .filter(|(_, done)| **done)
+        .map(|((name, l0), _)| OsimEdit::SetProperty {
+            component: ComponentRef::typed("Blankevoort1991Ligament", name.clone()),
+            property: "slack_length".into(),
+            value: format!("{l0}"),
+        })
+        .collect();
+    write_edited_model(source, out, &edits)
 }

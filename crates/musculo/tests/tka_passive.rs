@@ -108,3 +108,69 @@ fn tka_passive_flexion_slope_0() {
 fn tka_passive_flexion_slope_7() {
     sweep(7.0);
 }
+
+/// Ligament recalibration on the TKA model as Guo et al. 2024 (slack lengths for 2 % strain at
+/// full extension, the bundles of `GUO2024_RECALIBRATED`, one pass), the model written with
+/// `write_recalibrated_osim` and read back: each recalibrated bundle has the new slack length
+/// (to the bit: shortest round-trip spelling), the patellar tendon keeps its own, and the
+/// bundle strains recomputed from the written model's slack lengths at the settled extension
+/// pose are the ones the recalibration reports.
+#[test]
+fn tka_recalibration_writes_a_model_that_reads_back_with_the_new_slack_lengths() {
+    use arthro_musculo::passive::{
+        GUO2024_RECALIBRATED, RecalibrationOptions, write_recalibrated_osim,
+    };
+    let (Some(lenhart), Some(cams)) = (common::lenhart_osim(), cams_dir()) else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let model = read_model(&built.osim).unwrap();
+    let r = PassiveFlexion::new(&model, PassiveFlexionOptions::default())
+        .unwrap()
+        .recalibrate(RecalibrationOptions {
+            target_strain: 0.02,
+            bundles: GUO2024_RECALIBRATED.iter().map(|s| s.to_string()).collect(),
+            ..RecalibrationOptions::default()
+        })
+        .unwrap();
+    let n = r.recalibrated.iter().filter(|&&x| x).count();
+    assert_eq!(n, 48, "48 bundles of the paper's ligaments");
+    for k in 0..r.names.len() {
+        println!(
+            "{:<8} {} strain {:+.3} % -> {:+.3} %",
+            r.names[k],
+            if r.recalibrated[k] { "recal" } else { "kept " },
+            100.0 * r.strain_before[k],
+            100.0 * r.strain_after[k]
+        );
+        assert_eq!(r.recalibrated[k], !r.names[k].starts_with("PT"));
+    }
+    let out = dir.path().join("tka_recalibrated.osim");
+    let report = write_recalibrated_osim(&built.osim, &out, &r).unwrap();
+    assert!(report.removed.is_empty());
+    let back = read_model(&out).unwrap();
+    assert_eq!(back.ligaments.len(), model.ligaments.len());
+    for (k, name) in r.names.iter().enumerate() {
+        let l = back.ligaments.iter().find(|l| &l.name == name).unwrap();
+        let expected = if r.recalibrated[k] {
+            r.slack_after[k]
+        } else {
+            r.slack_before[k]
+        };
+        assert_eq!(l.slack_length.to_bits(), expected.to_bits(), "{name}");
+        // The strain from the written slack length at the settled extension pose.
+        let len = r.extension.ligaments[k].length;
+        let strain = (len - l.slack_length) / l.slack_length;
+        assert!((strain - r.strain_after[k]).abs() < 1e-12, "{name}");
+    }
+    assert!(
+        r.slack_after
+            .iter()
+            .zip(&r.slack_before)
+            .any(|(a, b)| a != b)
+    );
+}

@@ -13,7 +13,7 @@ use arthro_musculo::model::MotionType;
 use arthro_musculo::motion::sto_header;
 use arthro_musculo::passive::{
     LENHART_FLEXION, PassiveFlexion, PassiveFlexionOptions, PassiveFrame, Recalibration,
-    RecalibrationOptions, apply_slack_lengths,
+    RecalibrationOptions, apply_slack_lengths, write_recalibrated_osim,
 };
 use arthro_musculo::{Model, read_model};
 use clap::Parser;
@@ -68,6 +68,11 @@ pub struct Args {
     /// Settle-and-update rounds of the recalibration (1: a single pass).
     #[arg(long, default_value_t = 1)]
     pub recalibrate_iterations: u32,
+    /// Write the model with the recalibrated slack lengths to this `.osim` (only the
+    /// `slack_length` of each recalibrated bundle changes; relative mesh paths resolve
+    /// against its folder). Needs `--recalibrate-strain`.
+    #[arg(long, value_name = "OUT.osim", requires = "recalibrate_strain")]
+    pub write_osim: Option<PathBuf>,
     /// No progress bar.
     #[arg(long)]
     pub no_progress: bool,
@@ -200,6 +205,15 @@ pub fn run(args: Args) -> anyhow::Result<()> {
         write_text_atomic(&path, &recalibration_csv(&r))
             .with_context(|| format!("cannot write {}", path.display()))?;
         apply_slack_lengths(&mut model, &r)?;
+        if let Some(o) = &args.write_osim {
+            write_recalibrated_osim(&args.model, o, &r)
+                .with_context(|| format!("cannot write {}", o.display()))?;
+            eprintln!(
+                "arthro passive-flexion: wrote {} ({} slack lengths set)",
+                o.display(),
+                r.recalibrated.iter().filter(|&&x| x).count()
+            );
+        }
     }
 
     let mut tool = PassiveFlexion::new(&model, options)?;
