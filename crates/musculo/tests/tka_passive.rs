@@ -174,3 +174,52 @@ fn tka_recalibration_writes_a_model_that_reads_back_with_the_new_slack_lengths()
             .any(|(a, b)| a != b)
     );
 }
+
+/// COMAK walking on the TKA model (`data/lenhart2015/walking_tka_comak_settings.xml`, its
+/// model built here into a temporary folder), the first 10 frames (1.21-1.30 s): every frame
+/// converges with a KKT residual within 1e-3 and no unsettled subproblem, and both contact
+/// pairs carry load. (The full 112 frames: crate README.)
+#[test]
+fn tka_comak_walking_first_frames_converge() {
+    use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem};
+    use arthro_musculo::comak_settings::ComakSettings;
+    let (Some(lenhart), Some(cams), Some(data)) =
+        (common::lenhart_osim(), cams_dir(), common::lenhart_dir())
+    else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let mut settings = ComakSettings::read(data.join("walking_tka_comak_settings.xml")).unwrap();
+    assert!(settings.model_file.ends_with("tka/lenhart2015_tka.osim"));
+    settings.model_file = built.osim.clone();
+    settings.stop_time = settings.start_time + 9.5 * 0.01;
+    let inputs = ComakInputs::read(&settings).unwrap();
+    let options = ComakOptions::from_settings(&settings);
+    let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
+    let (settle, sols) = problem.run(|_, _, _| {}).unwrap();
+    assert!(settle.is_some_and(|s| s.converged));
+    assert_eq!(sols.len(), 10);
+    for s in &sols {
+        println!(
+            "t {:.2}: it {} kkt {:.1e}, tf {:.0} N, pf {:.0} N",
+            s.time,
+            s.iterations,
+            s.kkt_residual,
+            s.contacts[0].force.norm(),
+            s.contacts[1].force.norm()
+        );
+        assert!(
+            s.converged && s.kkt_residual <= 1e-3 && s.unsettled_subproblems == 0,
+            "t {}: converged {} it {} kkt {:.2e}",
+            s.time,
+            s.converged,
+            s.iterations,
+            s.kkt_residual
+        );
+        assert!(s.contacts[0].force.norm() > 50.0 && s.contacts[1].force.norm() > 1.0);
+    }
+}
