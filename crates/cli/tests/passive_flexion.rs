@@ -36,11 +36,24 @@ fn short_sweep_with_recalibration_writes_the_tables() {
         .arg(model())
         .arg("--results-dir")
         .arg(dir.path())
+        .arg("--write-osim")
+        .arg(dir.path().join("recalibrated.osim"))
         .output()
         .unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("3 of 3 angles converged"), "{stderr}");
+    assert!(stderr.contains("(76 slack lengths set)"), "{stderr}");
+    // The written model differs from the source in the 76 bundles' slack_length lines only.
+    let source = std::fs::read_to_string(model()).unwrap();
+    let written = std::fs::read_to_string(dir.path().join("recalibrated.osim")).unwrap();
+    let (a, b): (Vec<_>, Vec<_>) = (source.lines().collect(), written.lines().collect());
+    assert_eq!(a.len(), b.len());
+    let changed: Vec<_> = a.iter().zip(&b).filter(|(x, y)| x != y).collect();
+    assert_eq!(changed.len(), 76);
+    assert!(changed.iter().all(|(x, y)| {
+        x.trim_start().starts_with("<slack_length>") && y.trim_start().starts_with("<slack_length>")
+    }));
     assert!(
         stderr.contains("MCLd1") && stderr.contains("strain before"),
         "{stderr}"
