@@ -7,6 +7,8 @@
 //!   condyles at 0 and 30 deg (measured: the lateral condyle unloads from about 60 deg, see
 //!   the crate README); the patellofemoral contact carries load at 30, 60 and 90 deg and
 //!   grows from 30 to 90 deg.
+//! - On the model with its ligaments recalibrated as Guo et al. 2024 (2 % strain at full
+//!   extension), both condyles carry load at all four angles, at both slopes.
 //! - The CAMS-Knee Innex inlay's folded triangles, left out of the layer, are the two found
 //!   independently with numpy (normals against the area-weighted mean normal: triangles 1449
 //!   and 7543 of `tibia_inlay_JWI_contact.stl`, 0.0021 and 0.0011 mm^2); with them gone the
@@ -222,4 +224,81 @@ fn tka_comak_walking_first_frames_converge() {
         );
         assert!(s.contacts[0].force.norm() > 50.0 && s.contacts[1].force.norm() > 1.0);
     }
+}
+
+/// Both condyles loaded on the recalibrated TKA model: the ligaments recalibrated as Guo et al.
+/// 2024 (the bundles of `GUO2024_RECALIBRATED` to 2 % strain at full extension, settled with
+/// the muscles at 2 %, iterated to 0.01 %: the crate README's command), then passive flexion
+/// with the muscles at 2 %: both condyles carry more than 50 N at 0, 30, 60 and 90 deg, at 0
+/// and 7 deg slope. Before recalibration (lenhart2015's native slack lengths, `sweep` above) the
+/// lateral condyle unloads from 59 deg at 0 deg slope: the lateral structures are slack in
+/// flexion (without muscles at 60 deg: LCL 23 N, popliteofibular ligament 54 N) while the
+/// posterior MCL bundles carry 190 N; recalibrated, the popliteofibular ligament carries about
+/// 200 N there (crate README, "The TKA model end to end"). Without muscles the recalibrated
+/// model still unloads the medial condyle near extension (README), not checked here.
+fn recalibrated_sweep(slope_deg: f64) {
+    use arthro_musculo::passive::{
+        GUO2024_RECALIBRATED, RecalibrationOptions, apply_slack_lengths,
+    };
+    let (Some(lenhart), Some(cams)) = (common::lenhart_osim(), cams_dir()) else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant)
+        .unwrap()
+        .with_tibial_slope(slope_deg.to_radians());
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let mut model = read_model(&built.osim).unwrap();
+    let r = PassiveFlexion::new(&model, PassiveFlexionOptions::default())
+        .unwrap()
+        .recalibrate(RecalibrationOptions {
+            target_strain: 0.02,
+            max_iterations: 50,
+            bundles: GUO2024_RECALIBRATED.iter().map(|s| s.to_string()).collect(),
+            ..RecalibrationOptions::default()
+        })
+        .unwrap();
+    assert!(r.converged, "recalibration did not meet its tolerance");
+    apply_slack_lengths(&mut model, &r).unwrap();
+    let mut run = PassiveFlexion::new(
+        &model,
+        PassiveFlexionOptions {
+            start: 0.0,
+            stop: 90f64.to_radians(),
+            step: 30f64.to_radians(),
+            ..PassiveFlexionOptions::default()
+        },
+    )
+    .unwrap();
+    let frames = run.run(|_, _, _| {}).unwrap();
+    assert_eq!(frames.len(), 4);
+    for f in &frames {
+        let deg = f.flexion.to_degrees();
+        let tf = &f.contacts[0];
+        println!(
+            "recalibrated, slope {slope_deg} deg, {deg:.0} deg: medial {:.1} N, lateral {:.1} N, \
+             pf {:.1} N",
+            tf.medial_force.norm(),
+            tf.lateral_force.norm(),
+            f.contacts[1].force.norm()
+        );
+        assert!(f.converged, "{deg} deg did not converge");
+        assert!(tf.medial_force.norm() > 50.0, "{deg} deg: medial unloaded");
+        assert!(
+            tf.lateral_force.norm() > 50.0,
+            "{deg} deg: lateral unloaded"
+        );
+    }
+}
+
+#[test]
+fn tka_recalibrated_passive_flexion_loads_both_condyles_slope_0() {
+    recalibrated_sweep(0.0);
+}
+
+#[test]
+fn tka_recalibrated_passive_flexion_loads_both_condyles_slope_7() {
+    recalibrated_sweep(7.0);
 }
