@@ -18,7 +18,8 @@ use arthro_musculo::inverse_dynamics::{IdSettings, inverse_dynamics};
 use arthro_musculo::motion::CoordinateTrajectory;
 use arthro_musculo::path::{PathPass, length_and_moment_arms};
 use arthro_musculo::{Kinematics, OpenSimWrapping, Straight, read_model};
-use criterion::{Criterion, criterion_group, criterion_main};
+use criterion::measurement::WallTime;
+use criterion::{BenchmarkGroup, Criterion, criterion_group, criterion_main};
 
 /// lenhart2015 from the project copy (`data/lenhart2015/`), else the shared data set.
 fn lenhart_osim() -> PathBuf {
@@ -117,6 +118,38 @@ fn bench_paths(c: &mut Criterion) {
 /// the trial, secondary knee coordinates at the model's defaults): one evaluation with a fresh
 /// cache (every ray through the BVH) and with the cache of the same pose (the walk from the last
 /// hit), the pose of the bodies included.
+/// One contact pair at the pose `q`: a fresh cache, a warm one, and a warm one with the
+/// wrench derivative, as the COMAK solver asks for it.
+fn bench_pair(
+    g: &mut BenchmarkGroup<'_, WallTime>,
+    name: &str,
+    model: &arthro_musculo::Model,
+    pair: &ArticularContactModel,
+    q: &[f64],
+) {
+    g.bench_function(format!("{name}, fresh cache"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(model, black_box(q)).expect("poses");
+            pair.evaluate(&kin, &mut pair.new_cache())
+                .expect("evaluates")
+        })
+    });
+    let mut cache = pair.new_cache();
+    g.bench_function(format!("{name}, warm cache"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(model, black_box(q)).expect("poses");
+            pair.evaluate(&kin, &mut cache).expect("evaluates")
+        })
+    });
+    g.bench_function(format!("{name}, warm cache, with derivative"), |b| {
+        b.iter(|| {
+            let kin = Kinematics::new(model, black_box(q)).expect("poses");
+            pair.evaluate_with_derivative(&kin, &mut cache)
+                .expect("evaluates")
+        })
+    });
+}
+
 fn bench_contact(c: &mut Criterion) {
     let path = lenhart_osim();
     if !path.exists() {
@@ -147,27 +180,7 @@ fn bench_contact(c: &mut Criterion) {
     let mut g = c.benchmark_group("cartilage contact");
     for name in ["tf_contact", "pf_contact"] {
         let pair = ArticularContactModel::from_model(&model, name).expect("the contact builds");
-        g.bench_function(format!("{name}, fresh cache"), |b| {
-            b.iter(|| {
-                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-                pair.evaluate(&kin, &mut pair.new_cache())
-                    .expect("evaluates")
-            })
-        });
-        let mut cache = pair.new_cache();
-        g.bench_function(format!("{name}, warm cache"), |b| {
-            b.iter(|| {
-                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-                pair.evaluate(&kin, &mut cache).expect("evaluates")
-            })
-        });
-        g.bench_function(format!("{name}, warm cache, with derivative"), |b| {
-            b.iter(|| {
-                let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-                pair.evaluate_with_derivative(&kin, &mut cache)
-                    .expect("evaluates")
-            })
-        });
+        bench_pair(&mut g, name, &model, &pair, &q);
     }
     g.finish();
 }
@@ -242,27 +255,7 @@ fn bench_rigid_on_layer(c: &mut Criterion) {
     q[sup] = lo;
     let mut g = c.benchmark_group("rigid-on-layer contact");
     let name = "CAMS tf_contact (TKA)";
-    g.bench_function(format!("{name}, fresh cache"), |b| {
-        b.iter(|| {
-            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-            pair.evaluate(&kin, &mut pair.new_cache())
-                .expect("evaluates")
-        })
-    });
-    let mut cache = pair.new_cache();
-    g.bench_function(format!("{name}, warm cache"), |b| {
-        b.iter(|| {
-            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-            pair.evaluate(&kin, &mut cache).expect("evaluates")
-        })
-    });
-    g.bench_function(format!("{name}, warm cache, with derivative"), |b| {
-        b.iter(|| {
-            let kin = Kinematics::new(&model, black_box(&q)).expect("poses");
-            pair.evaluate_with_derivative(&kin, &mut cache)
-                .expect("evaluates")
-        })
-    });
+    bench_pair(&mut g, name, &model, &pair, &q);
     g.finish();
 }
 

@@ -12,7 +12,6 @@ use arthro_musculo::comak::{
 };
 use arthro_musculo::comak_settings::ComakSettings;
 use arthro_musculo::model::MotionType;
-use arthro_musculo::motion::sto_header;
 use clap::Parser;
 
 use super::comak_figure::comak_figure;
@@ -56,17 +55,7 @@ pub struct Args {
 /// The header of every output: arthro's version, the commit when the build knew it, the
 /// settings file and the model.
 fn header(name: &str, settings: &ComakSettings) -> StorageHeader {
-    let mut h = sto_header(name);
-    h.extra.push((
-        "arthro_version".into(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    ));
-    h.extra.push((
-        "arthro_git_commit".into(),
-        option_env!("ARTHRO_GIT_COMMIT")
-            .unwrap_or("unknown")
-            .to_string(),
-    ));
+    let mut h = super::input::provenance_header(name);
     h.extra
         .push(("settings_file".into(), settings.file.display().to_string()));
     h.extra.push((

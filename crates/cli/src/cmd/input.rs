@@ -66,3 +66,21 @@ pub fn check_mesh_size(
     }
     Ok(())
 }
+
+/// An OpenSim storage header named `name` that says which arthro wrote the file: its version
+/// and the git commit when the build knew it (`ARTHRO_GIT_COMMIT`, else `unknown`). The
+/// commands that write `.sto` files add their own lines after these.
+pub fn provenance_header(name: &str) -> arthro_data::StorageHeader {
+    let mut h = arthro_musculo::motion::sto_header(name);
+    h.extra.push((
+        "arthro_version".into(),
+        env!("CARGO_PKG_VERSION").to_string(),
+    ));
+    h.extra.push((
+        "arthro_git_commit".into(),
+        option_env!("ARTHRO_GIT_COMMIT")
+            .unwrap_or("unknown")
+            .to_string(),
+    ));
+    h
+}

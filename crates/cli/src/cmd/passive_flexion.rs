@@ -10,7 +10,6 @@ use anyhow::Context;
 use arthro_data::{StorageHeader, Trial, write_storage, write_text_atomic};
 use arthro_musculo::comak::contact_table;
 use arthro_musculo::model::MotionType;
-use arthro_musculo::motion::sto_header;
 use arthro_musculo::passive::{
     LENHART_FLEXION, PassiveFlexion, PassiveFlexionOptions, PassiveFrame, Recalibration,
     RecalibrationOptions, apply_slack_lengths, write_recalibrated_osim,
@@ -98,17 +97,7 @@ fn held(model: &Model, spec: &str) -> anyhow::Result<(String, f64)> {
 }
 
 fn header(name: &str, model: &Path, independent: &str) -> StorageHeader {
-    let mut h = sto_header(name);
-    h.extra.push((
-        "arthro_version".into(),
-        env!("CARGO_PKG_VERSION").to_string(),
-    ));
-    h.extra.push((
-        "arthro_git_commit".into(),
-        option_env!("ARTHRO_GIT_COMMIT")
-            .unwrap_or("unknown")
-            .to_string(),
-    ));
+    let mut h = super::input::provenance_header(name);
     h.extra
         .push(("model_file".into(), model.display().to_string()));
     h.extra.push((

@@ -12,18 +12,28 @@ use std::path::PathBuf;
 /// # Panics
 /// When the model is absent and the environment variable `CI` is `true`.
 pub fn lenhart_dir() -> Option<PathBuf> {
+    data_dir(
+        "data/lenhart2015",
+        "../../../shared/data/models/lenhart2015",
+        "lenhart2015.osim",
+    )
+}
+
+/// The first of the project copy `project` and the shared copy `shared` (both relative to this
+/// crate) that holds `marker`; `None` (after printing why) when neither does, outside CI.
+///
+/// # Panics
+/// When neither holds it and the environment variable `CI` is `true`.
+fn data_dir(project: &str, shared: &str, marker: &str) -> Option<PathBuf> {
     let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let candidates = [
-        manifest.join("data/lenhart2015"),
-        manifest.join("../../../shared/data/models/lenhart2015"),
-    ];
+    let candidates = [manifest.join(project), manifest.join(shared)];
     for dir in &candidates {
-        if dir.join("lenhart2015.osim").exists() {
+        if dir.join(marker).exists() {
             return Some(dir.clone());
         }
     }
     let msg = format!(
-        "lenhart2015.osim is in neither {} nor {}",
+        "{marker} is in neither {} nor {}",
         candidates[0].display(),
         candidates[1].display()
     );
@@ -47,24 +57,9 @@ pub fn lenhart_osim() -> Option<PathBuf> {
 /// # Panics
 /// When the files are absent and the environment variable `CI` is `true`.
 pub fn cams_dir() -> Option<PathBuf> {
-    let manifest = PathBuf::from(env!("CARGO_MANIFEST_DIR"));
-    let candidates = [
-        manifest.join("data/cams-innex"),
-        manifest.join("../../../shared/data/implants/cams-innex"),
-    ];
-    for dir in &candidates {
-        if dir.join("cams_Mplus_right_contact.osim").exists() {
-            return Some(dir.clone());
-        }
-    }
-    let msg = format!(
-        "cams_Mplus_right_contact.osim is in neither {} nor {}",
-        candidates[0].display(),
-        candidates[1].display()
-    );
-    if std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("{msg} (CI=true: a missing data set fails the test)");
-    }
-    println!("skipped: {msg}");
-    None
+    data_dir(
+        "data/cams-innex",
+        "../../../shared/data/implants/cams-innex",
+        "cams_Mplus_right_contact.osim",
+    )
 }
