@@ -6,25 +6,15 @@
 use std::path::PathBuf;
 use std::process::Command;
 
+mod common;
+use common::sto::sto_columns as columns;
+
 fn arthro() -> Command {
     Command::new(env!("CARGO_BIN_EXE_arthro"))
 }
 
 fn model() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../musculo/data/lenhart2015/lenhart2015.osim")
-}
-
-fn columns(path: &std::path::Path) -> (String, Vec<String>, usize) {
-    let text = std::fs::read_to_string(path).unwrap();
-    let (head, body) = text.split_once("endheader\n").unwrap();
-    let mut lines = body.lines();
-    let cols = lines
-        .next()
-        .unwrap()
-        .split('\t')
-        .map(String::from)
-        .collect();
-    (head.to_string(), cols, lines.count())
 }
 
 #[test]
