@@ -377,6 +377,7 @@ struct Frame {
     rot: Matrix3<f64>,
     rot_t: Matrix3<f64>,
     origin: Vector3<f64>,
+    /// The femur's bounding box grown by the window (femoral frame).
     lo: Vector3<f64>,
     hi: Vector3<f64>,
     window: f64,
@@ -642,8 +643,8 @@ impl<L: PressureLaw> ContactModel<L> {
             rot,
             rot_t: rot.transpose(),
             origin: pose.translation.vector,
-            lo: lo.coords,
-            hi: hi.coords,
+            lo: lo.coords.add_scalar(-self.options.window),
+            hi: hi.coords.add_scalar(self.options.window),
             window: self.options.window,
         };
         // One dispatch on the law per pass (for AnyLaw, a match on its variant), then the
@@ -686,7 +687,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let c = f.rot_t * (self.layer.centroids[i] - f.origin);
         // The search segment stays within w of the centroid in every coordinate: an element
         // whose centroid is farther than w outside the femur's box cannot touch it.
-        if (0..3).any(|k| c[k] < f.lo[k] - w || c[k] > f.hi[k] + w) {
+        if (0..3).any(|k| c[k] < f.lo[k] || c[k] > f.hi[k]) {
             return ElementState::NONE;
         }
         // The clearance certificates (see ContactCache).
@@ -697,8 +698,13 @@ impl<L: PressureLaw> ContactModel<L> {
         }
         let n = f.rot_t * self.layer.normals[i];
         // A segment certificate: no point of the segment has moved as far as its clearance.
-        if certified && (c - memory.anchor).norm() + w * (n - memory.seg_dir).norm() < memory.margin
-        {
+        if certified && {
+            // Each part below half the margin suffices, and needs no root.
+            let dc = (c - memory.anchor).norm_squared();
+            let dn = w * w * (n - memory.seg_dir).norm_squared();
+            let half = 0.25 * memory.margin * memory.margin;
+            (dc < half && dn < half) || dc.sqrt() + dn.sqrt() < memory.margin
+        } {
             return ElementState::NONE;
         }
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
