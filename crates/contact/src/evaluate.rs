@@ -234,46 +234,6 @@ impl ContactResult {
     }
 }
 
-/// What the element pass found for one element.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct ElementState {
-    /// Depth (mm), see [`ContactResult::depth`].
-    pub depth: f64,
-    /// Law values (zero out of contact).
-    pub law: LawPoint,
-    /// Unit normal of the femoral triangle hit, tibial frame (for the derivative).
-    pub hit_normal: Vector3<f64>,
-    /// Whether the element is in contact.
-    pub status: ElementStatus,
-}
-
-/// Whether an element is in contact ([`ElementState::status`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(crate) enum ElementStatus {
-    /// Out of contact (or no pressure): contributes nothing.
-    Free,
-    /// In contact with a positive pressure.
-    InContact,
-    /// The pressure law failed (left out of the sums, reported as a failure).
-    LawFailed,
-    /// Inside the femur deeper than the search window: the pass fails with
-    /// [`ContactError::DeepOverlap`] rather than reading it as no contact.
-    DeepOverlap,
-}
-
-impl ElementState {
-    const NONE: Self = Self {
-        depth: f64::NEG_INFINITY,
-        law: LawPoint {
-            pressure: 0.0,
-            stiffness: 0.0,
-            energy: 0.0,
-        },
-        hit_normal: Vector3::new(0.0, 0.0, 0.0),
-        status: ElementStatus::Free,
-    };
-}
-
 /// An element in contact, as the element pass found it.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Contact {
@@ -308,24 +268,6 @@ struct Sparse {
 }
 
 impl Sparse {
-    /// Records element `i`'s state; writes its depth and pressure.
-    #[inline]
-    fn record(&mut self, i: usize, s: &ElementState, depth: &mut f64, pressure: &mut f64) {
-        *depth = s.depth;
-        *pressure = s.law.pressure;
-        match s.status {
-            ElementStatus::InContact => self.contacts.push(Contact {
-                element: i,
-                depth: s.depth,
-                law: s.law,
-                hit_normal: s.hit_normal,
-            }),
-            ElementStatus::LawFailed => self.failed.push(i),
-            ElementStatus::DeepOverlap => self.deep.push((i, s.depth)),
-            ElementStatus::Free => {}
-        }
-    }
-
     fn append(&mut self, mut other: Sparse) {
         self.contacts.append(&mut other.contacts);
         self.failed.append(&mut other.failed);
@@ -674,7 +616,10 @@ impl<L: PressureLaw> ContactModel<L> {
         Ok(pass)
     }
 
-    /// One element: cull, cast, law (`law` is the model's, or the concrete law it holds).
+    /// One element: cull, cast, law (`law` is the model's, or the concrete law it holds). Writes
+    /// the element's depth and pressure where they differ from those of an element with no
+    /// surface in reach (`-inf`, 0), and records it in `out` if it is in contact, its law
+    /// failed or it lies deeper in the femur than the window.
     #[inline]
     fn element<M: PressureLaw>(
         &self,
@@ -682,19 +627,21 @@ impl<L: PressureLaw> ContactModel<L> {
         i: usize,
         f: &Frame,
         memory: &mut CacheEntry,
-    ) -> ElementState {
+        out: &mut Sparse,
+        (depth_out, pressure_out): (&mut f64, &mut f64),
+    ) {
         let w = f.window;
         let c = f.rot_t * (self.layer.centroids[i] - f.origin);
         // The search segment stays within w of the centroid in every coordinate: an element
         // whose centroid is farther than w outside the femur's box cannot touch it.
         if (0..3).any(|k| c[k] < f.lo[k] || c[k] > f.hi[k]) {
-            return ElementState::NONE;
+            return;
         }
         // The clearance certificates (see ContactCache).
         let certified = memory.margin > 0.0
             && (c - memory.anchor).norm_squared() < memory.margin * memory.margin;
         if certified && !memory.segment {
-            return ElementState::NONE;
+            return;
         }
         let n = f.rot_t * self.layer.normals[i];
         // A segment certificate: no point of the segment has moved as far as its clearance.
@@ -705,7 +652,7 @@ impl<L: PressureLaw> ContactModel<L> {
             let half = 0.25 * memory.margin * memory.margin;
             (dc < half && dn < half) || dc.sqrt() + dn.sqrt() < memory.margin
         } {
-            return ElementState::NONE;
+            return;
         }
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
             // No surface on the segment: certify how far the surface is, up to 4 w (margin
@@ -724,11 +671,9 @@ impl<L: PressureLaw> ContactModel<L> {
                 // it is tested again at every evaluation.
                 if let Some(depth) = self.surface.overlap_below(&c, &n, w) {
                     *memory = CacheEntry::EMPTY;
-                    return ElementState {
-                        depth,
-                        status: ElementStatus::DeepOverlap,
-                        ..ElementState::NONE
-                    };
+                    *depth_out = depth;
+                    out.deep.push((i, depth));
+                    return;
                 }
                 let d = self.surface.distance_lower_bound(&c, 4.0 * w);
                 let margin = (d - w).max(0.0);
@@ -750,36 +695,29 @@ impl<L: PressureLaw> ContactModel<L> {
                     seg_dir: n,
                 };
             }
-            return ElementState::NONE;
+            return;
         };
         memory.hint = hit.triangle;
         memory.margin = 0.0;
         let depth = w - hit.toi;
+        *depth_out = depth;
         if depth <= 0.0 {
             // A gap: its hit normal serves nothing (only elements in contact keep theirs).
-            return ElementState {
-                depth,
-                ..ElementState::NONE
-            };
+            return;
         }
-        let hit_normal = f.rot * self.surface.hit_normal(&hit);
         match law.evaluate(depth, self.layer.thickness[i]) {
-            Ok(law) => ElementState {
-                depth,
-                law,
-                hit_normal,
-                status: if law.pressure > 0.0 {
-                    ElementStatus::InContact
-                } else {
-                    ElementStatus::Free
-                },
-            },
-            Err(_) => ElementState {
-                depth,
-                hit_normal,
-                status: ElementStatus::LawFailed,
-                ..ElementState::NONE
-            },
+            Ok(law) => {
+                *pressure_out = law.pressure;
+                if law.pressure > 0.0 {
+                    out.contacts.push(Contact {
+                        element: i,
+                        depth,
+                        law,
+                        hit_normal: f.rot * self.surface.hit_normal(&hit),
+                    });
+                }
+            }
+            Err(_) => out.failed.push(i),
         }
     }
 
@@ -853,7 +791,8 @@ impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
             entries,
         } = self;
         let n = entries.len();
-        let mut depth = vec![0.0; n];
+        // An element with no surface in reach keeps these.
+        let mut depth = vec![f64::NEG_INFINITY; n];
         let mut pressure = vec![0.0; n];
         let sparse = if model.options.parallel {
             let parts: Vec<Sparse> = entries
@@ -865,8 +804,14 @@ impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
                     let mut part = Sparse::default();
                     for (j, memory) in entries.iter_mut().enumerate() {
                         let i = k * CHUNK + j;
-                        let s = model.element(law, i, frame, memory);
-                        part.record(i, &s, &mut depth[j], &mut pressure[j]);
+                        model.element(
+                            law,
+                            i,
+                            frame,
+                            memory,
+                            &mut part,
+                            (&mut depth[j], &mut pressure[j]),
+                        );
                     }
                     part
                 })
@@ -878,8 +823,14 @@ impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
         } else {
             let mut all = Sparse::default();
             for (i, memory) in entries.iter_mut().enumerate() {
-                let s = model.element(law, i, frame, memory);
-                all.record(i, &s, &mut depth[i], &mut pressure[i]);
+                model.element(
+                    law,
+                    i,
+                    frame,
+                    memory,
+                    &mut all,
+                    (&mut depth[i], &mut pressure[i]),
+                );
             }
             all
         };
