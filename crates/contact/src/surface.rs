@@ -633,6 +633,55 @@ mod tests {
     }
 
     #[test]
+    fn distance_bounds_hold_against_parrys_distances() {
+        // A spherical cap (R 20 mm, rim radius 8 mm): at scattered points around it, the
+        // grid's lower bound must not exceed parry's exact point distance, and the segment
+        // clearance must not exceed parry's exact segment-mesh distance; where the segment is
+        // 2 mm or more clear, the bound must see it clear (it is no use otherwise).
+        let cap = SphereCap {
+            centre: Point3::new(0.0, 0.0, 20.0),
+            radius: 20.0,
+            pole: -Vector3::z(),
+            size: CapSize::PlanarRadius(8.0),
+        };
+        let s = FemoralSurface::new(&sphere_cap(&cap, 0.5, Facing::Outward).unwrap()).unwrap();
+        let (mut cleared, mut clear) = (0, 0);
+        for k in 0..400 {
+            let t = k as f64;
+            let p = Vector3::new(
+                11.0 * (0.37 * t).sin(),
+                11.0 * (0.23 * t).cos(),
+                -3.0 + 8.0 * (0.5 + 0.5 * (0.13 * t).sin()),
+            );
+            let exact = s.distance_capped(&p, f64::INFINITY);
+            let lo = s.distance_lower_bound(&p, 12.0);
+            assert!(
+                lo <= exact,
+                "point {k}: bound {lo} above the distance {exact}"
+            );
+            let dir = Vector3::new(0.3 * (0.11 * t).sin(), 0.2, 1.0).normalize();
+            let seg = parry3d_f64::shape::Segment::new(g(&(p - dir * 3.0)), g(&(p + dir * 3.0)));
+            let identity = parry3d_f64::math::Pose::IDENTITY;
+            let exact = parry3d_f64::query::distance(&identity, &seg, &identity, &s.mesh)
+                .unwrap()
+                .distance;
+            let bound = s.segment_clearance(&p, &dir, 3.0);
+            assert!(
+                bound <= exact,
+                "segment {k}: clearance {bound} above {exact}"
+            );
+            if exact >= 2.0 {
+                clear += 1;
+                cleared += usize::from(bound > 0.0);
+            }
+        }
+        assert!(
+            clear > 50 && cleared == clear,
+            "{cleared} of {clear} clear segments seen"
+        );
+    }
+
+    #[test]
     fn walk_hits_are_parrys_hits_to_the_bit() {
         // A spherical cap (R 20 mm, 0.5 mm elements) wound either way, rays tilted up to about
         // 30 deg from the axis, each started a few elements away from its target triangle. The

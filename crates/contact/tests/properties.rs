@@ -327,3 +327,30 @@ fn near_misses_at_the_rim_match_a_cold_cache() {
     // The rim did cross elements during the sweep (the test exercised the near misses).
     assert!(newly_seen > 10, "{newly_seen}");
 }
+
+#[test]
+fn slowly_approaching_rims_match_a_cold_cache() {
+    // As near_misses_at_the_rim_match_a_cold_cache, with the cap sliding 0.02 mm per frame
+    // toward the elements beyond its rim: their segment certificates (the surface within w of
+    // the centroid, the segment clear of it) outlive several frames before the rim reaches
+    // them, and must expire in time.
+    let model = linear_model(&flat_insert(12.0, 0.5), &sphere_femur(25.0, 8.0, 0.25), 6.0);
+    let mut warm = model.new_cache();
+    let mut seen_first = None;
+    let mut seen_last = 0;
+    for k in 0..120 {
+        let t = k as f64;
+        let q = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.01 * t, 0.02 * t, 0.0, -0.2);
+        let a = model.evaluate(&q.to_pose(), &mut warm).unwrap();
+        let b = model
+            .evaluate(&q.to_pose(), &mut model.new_cache())
+            .unwrap();
+        assert_eq!(a.depth, b.depth, "frame {k}: depths");
+        assert_eq!(a.wrench, b.wrench, "frame {k}");
+        let seen = b.depth.iter().filter(|d| d.is_finite()).count();
+        seen_first.get_or_insert(seen);
+        seen_last = seen;
+    }
+    // The rim did reach new elements on its side and leave others on the far side.
+    assert_ne!(seen_first, Some(seen_last));
+}
