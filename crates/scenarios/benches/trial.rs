@@ -10,47 +10,17 @@
 //!
 //! `cargo bench -p arthro-scenarios --bench trial`; frames per second = 101 / time.
 
-use std::path::Path;
+mod common;
 
 use arthro_contact::FreglyLaw;
-use arthro_data::{CanonicalChannel as C, Trial};
-use arthro_geometry::implant::{Implant, ImplantPreset};
-use arthro_geometry::{JointCoordinates, LengthUnit, StlOptions, read_stl};
+use arthro_data::CanonicalChannel as C;
+use arthro_geometry::JointCoordinates;
 use arthro_scenarios::{
     DriverOptions, JointModel, ScenarioPreset, frame_targets, simulate_trial, solve_frame,
 };
+use common::trial::{CAMS_DIR, cams_knee, trial, ultra_congruent};
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-
-const CAMS_DIR: &str = "/work/shared/data/implants/cams-innex";
-
-/// 101 frames around the nominal pose `q0` (kinematics columns are only the start for lc).
-fn trial(q0: &JointCoordinates) -> Trial {
-    let time: Vec<f64> = (0..=100).map(|k| k as f64 * 0.01).collect();
-    let s: Vec<f64> = (0..=100).map(|k| k as f64 / 100.0).collect();
-    let start = q0.to_degrees_mm();
-    let mut t = Trial::new(time).expect("time base");
-    for c in C::ALL {
-        let v = s
-            .iter()
-            .map(|&s| match c {
-                C::Fe => 60.0 * s,
-                C::Aa => start[1],
-                C::Ie => start[2],
-                C::Ml => start[3],
-                C::Ap => start[4],
-                C::Si => start[5],
-                C::ForceAp => -30.0 * s,
-                C::ForceSi => -(600.0 + 1200.0 * (std::f64::consts::PI * s).sin()),
-                C::MomentAa => 1.0,
-                C::MomentIe => -1.0 + 2.0 * s,
-                _ => 0.0,
-            })
-            .collect();
-        t = t.with_canonical(c, v).expect("channel");
-    }
-    t
-}
 
 fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0: JointCoordinates) {
     let t = trial(&q0);
@@ -104,28 +74,12 @@ fn bench_model(c: &mut Criterion, name: &str, model: &JointModel<FreglyLaw>, q0:
 }
 
 fn bench(c: &mut Criterion) {
-    let implant = Implant::preset(ImplantPreset::UltraCongruent).expect("preset");
-    let model = JointModel::from_implant(&implant, FreglyLaw::default()).expect("model");
-    let mut q0 = implant.nominal_coordinates();
-    q0.si += 0.2;
+    let (model, q0) = ultra_congruent();
     bench_model(c, "ultra-congruent", &model, q0);
-
-    let dir = Path::new(CAMS_DIR);
-    let (femur, insert) = (
-        dir.join("femur_implant_Mplus_JWI_contact.stl"),
-        dir.join("tibia_inlay_JWI_contact.stl"),
-    );
-    if !(femur.exists() && insert.exists()) {
-        println!("CAMS-Knee surfaces not found in {CAMS_DIR}: skipped");
-        return;
+    match cams_knee() {
+        Some((model, q0)) => bench_model(c, "CAMS-Knee", &model, q0),
+        None => println!("CAMS-Knee surfaces not found in {CAMS_DIR}: skipped"),
     }
-    let opts = StlOptions::new(LengthUnit::Metre);
-    let (femur, _) = read_stl(&femur, &opts).expect("femur");
-    let (insert, _) = read_stl(&insert, &opts).expect("insert");
-    let model = JointModel::from_meshes(&femur, &insert, 6.0, FreglyLaw::default()).expect("model");
-    // The .osim's neutral AP (femoral origin 8 mm posterior), clear of the insert at 22 mm.
-    let q0 = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.0, -8.0, 22.0);
-    bench_model(c, "CAMS-Knee", &model, q0);
 }
 
 criterion_group!(benches, bench);

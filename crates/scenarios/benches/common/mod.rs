@@ -1,0 +1,3 @@
+//! Problems shared by the benches and examples.
+
+pub mod trial;
