@@ -26,8 +26,9 @@
 //!   isometric force, without external loads, until the secondary coordinates change by less
 //!   than `settle_threshold`. arthro solves for the state that simulation settles to directly:
 //!   the static equilibrium of the secondary coordinates under the same forces (Newton's
-//!   method, stopped when the largest step is below `settle_threshold` and the largest
-//!   secondary residual below the force tolerance).
+//!   method, switching to pseudo-transient continuation where Newton's stalls: `settle.rs`;
+//!   stopped when the largest step is below `settle_threshold` and the largest secondary
+//!   residual below the force tolerance).
 //!
 //! # The solver
 //! Sequential quadratic programming on the exact nonlinear constraints (not COMAK's repeated
@@ -38,10 +39,45 @@
 //! wrapped path's length, and the change of the inverse-dynamics forces by central differences
 //! of exact first derivatives), the quadratic subproblem with the bounds is solved by a
 //! primal active-set method whose KKT systems faer factorises (`qp.rs`), and the step is
-//! accepted by an l1 merit line search. The cost's Hessian is exact (diagonal); the constraint
-//! curvature's share of the Lagrangian's Hessian is replaced by a small proximal term on the
-//! secondary coordinates, which changes the path to the solution, not the solution. A frame
-//! starts from the previous frame's solution and active set.
+//! accepted by a line search on the reduced cost. The cost's Hessian is exact (diagonal); the
+//! constraint curvature's share of the Lagrangian's Hessian is replaced by a small proximal term
+//! on the secondary coordinates, which changes the path to the solution, not the solution.
+//!
+//! Each frame (`frame.rs`), from the previous frame's solution and active set:
+//! 1. **Restoration.** Newton's method on the secondary rows alone (the routine of the settle
+//!    step, `settle.rs`), with the previous frame's activations and reserves held and this
+//!    frame's loads, speeds and damping, until the largest secondary residual is below 1 N or
+//!    N m: the knee brought near its equilibrium under the new loads before the optimisation.
+//! 2. **Feasible iterates.** Every primary and secondary coordinate has a reserve with unbounded
+//!    control (`new` requires it); that reserve takes up the coordinate's residual, so every
+//!    iterate satisfies the equations of motion (the force residuals reported are rounding) and
+//!    its cost prices the imbalance the reserves carry. The cost of the feasible point, a
+//!    function of the activations, the other reserves and the secondary coordinates, is the
+//!    reduced cost `Phi`.
+//! 3. **Line search on `Phi`** (Armijo). Each trial point's secondary coordinates are first
+//!    corrected by up to two chord-Newton steps on the secondary rows (this iteration's
+//!    secondary block of the Jacobian, the other unknowns held; a correction larger than the
+//!    step itself is not taken), and when the full step is refused a **second-order
+//!    correction** is tried before the step is halved: the subproblem again with its constraint
+//!    corrected by the residual the full step left, `J d = -R(x) - R(x + d)` (Nocedal and
+//!    Wright, *Numerical Optimization*, 2nd ed., section 18.3).
+//! 4. **The proximal weight** on the secondary coordinates grows by as much as the line search
+//!    shortened the step (at most 10 times) and shrinks 4 times after a full step.
+//!
+//! Why, measured on the total-knee model (a rigid component on UHMWPE): its contacts' depth of
+//! interpenetration is a few tens of micrometres (the deepest element's, median over the walking
+//! trial at 7 deg slope: 41 um tibiofemoral, 48 um patellofemoral), a hundredth of the 0.1 to
+//! 5 mm the secondary coordinates move from frame to frame, so the residual is strongly
+//! nonlinear over a step and has kinks at
+//! the micrometre scale (an element entering contact, a femoral facet edge crossed). An l1
+//! merit function `cost + nu |R|_1` with `nu` at 1.5 times the largest multiplier (thousands
+//! per newton) refused the subproblem's steps for residual increases of a milli-newton (the
+//! Maratos effect), its backtracking grew the proximal weight to its cap, and frames crept to
+//! the iteration limit (18 of 112 walking frames at 0 deg slope). `Phi` has no penalty
+//! parameter; the corrections take up the residual's curvature along the step (a residual error
+//! of 1 N on a stiff secondary row costs `1000 * 1^2` in `Phi`, more than the step's predicted
+//! decrease, so without them the steps shrink to micrometres); the restoration starts the
+//! optimisation from the new frame's equilibrium instead of from an imbalance of 1e2 to 1e5 N.
 //!
 //! A frame is converged when the largest primary and secondary generalized-force residuals are
 //! below [`ComakOptions::force_tolerance`] and the first-order optimality (KKT) residual below
@@ -55,7 +91,12 @@
 //! proven): the elastic-foundation wrench is smooth only between triangles entering and leaving
 //! contact, so the gradient of the reduced cost in the secondary coordinates jumps by about one
 //! triangle's stiffness there, and a stationary point in the smooth sense need not exist.
-//! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality.
+//! COMAK itself checks only the accelerations (`udot_tolerance`), never optimality. On the TKA
+//! model a triangle's stiffness per unit area is 38 to 57 times the cartilage pair's (the
+//! foundation's `K / h`: 357 MPa/mm on the 6 mm inlay and 238 on the 9 mm button against 6.3 for
+//! lenhart2015's lumped 2 x 3 mm of cartilage), so the jumps are that much larger per element;
+//! the TKA model's button is therefore meshed at the native patellar cartilage's resolution
+//! ([`crate::tka::BUTTON_ELEMENT_SIZE_MM`]), and the tolerance is unchanged.
 //!
 //! # The balance of a solved frame
 //! [`ComakProblem::generalized_forces`] gives a frame's generalized forces by force group
@@ -68,13 +109,15 @@
 
 mod contact_table;
 pub mod eval;
+mod frame;
 mod generalized;
 mod qp;
+mod settle;
 
 pub use contact_table::contact_table;
+pub(crate) use settle::{SettleLimits, settle_static};
 
 use std::path::Path;
-use std::time::Instant;
 
 use nalgebra::{DMatrix, Vector3};
 use roxmltree::Document;
@@ -753,196 +796,6 @@ impl<'m> ComakProblem<'m> {
         Ok((settle, out))
     }
 
-    /// One frame from `start` (the previous frame's solution: its secondary values are the
-    /// damping's reference and the centre of the `max_change` bounds).
-    fn solve_frame(&mut self, k: usize, start: Iterate) -> Result<(FrameSolution, Iterate)> {
-        let clock = Instant::now();
-        let ev = &self.ev;
-        let (nm, nr, ns) = (ev.muscles.len(), ev.reserves.len(), ev.secondary.len());
-        let n = nm + nr + ns;
-        let m = ev.rows();
-        let np = ev.n_primary;
-        let s_prev = start.s.clone();
-        let st = self.state(k, &s_prev, true);
-        // Bounds in internal units.
-        let mut lo = vec![0.0; n];
-        let mut hi = vec![1.0; n];
-        for (r, res) in ev.reserves.iter().enumerate() {
-            lo[nm + r] = res.control_range[0];
-            hi[nm + r] = res.control_range[1];
-        }
-        for j in 0..ns {
-            lo[nm + nr + j] = (s_prev[j] - self.max_change[j]) / self.scale[j];
-            hi[nm + nr + j] = (s_prev[j] + self.max_change[j]) / self.scale[j];
-        }
-        let mut x = start;
-        let mut caches = std::mem::take(&mut self.contact_caches);
-        let mut nu = 0.0f64;
-        let mut iterations = 0;
-        let mut unsettled_subproblems = 0;
-        let mut result = None;
-        let hess_a: Vec<f64> = self.muscle_weight[k].iter().map(|w| 2.0 * w).collect();
-        let rho_min = {
-            let mut v = hess_a.clone();
-            v.sort_by(f64::total_cmp);
-            1e-3 * v.get(v.len() / 2).copied().unwrap_or(1.0)
-        };
-        let mut rho = rho_min;
-        let mut g = self.ev.geometry(&st, &x.s, &mut caches, true)?;
-        loop {
-            let ev = &self.ev;
-            let r = ev.residual(&g, &x.a, &x.u);
-            let js = ev.secondary_jacobian(&st, &x.s, &x.a, &g)?;
-            let mut jac = DMatrix::zeros(m, n);
-            for row in 0..m {
-                for c in 0..nm {
-                    jac[(row, c)] = g.muscle_arms[(row, c)];
-                }
-                for c in 0..ns {
-                    jac[(row, nm + nr + c)] = js[(row, c)] * self.scale[c];
-                }
-            }
-            for (c, res) in ev.reserves.iter().enumerate() {
-                if let Some(row) = ev.row_of[res.coordinate] {
-                    jac[(row, nm + c)] = res.optimal_force;
-                }
-            }
-            let mut grad = vec![0.0; n];
-            let mut h = vec![rho; n];
-            for c in 0..nm {
-                grad[c] = hess_a[c] * (x.a[c] - self.desired[k][c]);
-                h[c] = hess_a[c];
-            }
-            for (c, res) in ev.reserves.iter().enumerate() {
-                let w = 2000.0 * res.optimal_force * res.optimal_force;
-                grad[nm + c] = w * x.u[c];
-                h[nm + c] = w;
-            }
-            let xv: Vec<f64> =
-                x.a.iter()
-                    .chain(&x.u)
-                    .copied()
-                    .chain(x.s.iter().zip(&self.scale).map(|(s, sc)| s / sc))
-                    .collect();
-            let dlo: Vec<f64> = lo.iter().zip(&xv).map(|(l, v)| l - v).collect();
-            let dhi: Vec<f64> = hi.iter().zip(&xv).map(|(u, v)| u - v).collect();
-            let b: Vec<f64> = r.iter().map(|v| -v).collect();
-            // A feasible start for the subproblem: the reserves take up the residual (each
-            // constrained coordinate has one, see `new`), nothing else moves.
-            let mut d0 = vec![0.0; n];
-            for (c, res) in ev.reserves.iter().enumerate() {
-                if let Some(row) = ev.row_of[res.coordinate]
-                    && self.reserve_row_owner[row] == Some(c)
-                {
-                    d0[nm + c] = b[row] / res.optimal_force;
-                }
-            }
-            let qp = qp::solve_primal(&h, &grad, &jac, &dlo, &dhi, &d0, 500).ok_or_else(|| {
-                MusculoError::InvalidInput(format!(
-                    "t {:.3} s: the KKT system is singular",
-                    self.time[k]
-                ))
-            })?;
-            if !qp.settled {
-                unsettled_subproblems += 1;
-            }
-            // First-order optimality at x, with least-squares multipliers on the variables
-            // off their bounds (independent of the subproblem's step and proximal term).
-            let (kkt, _) = kkt_residual(&grad, &jac, &xv, &lo, &hi);
-            let prim = r[..np].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let sec = r[np..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-            let converged = prim <= self.options.force_tolerance
-                && sec <= self.options.force_tolerance
-                && kkt <= self.options.optimality_tolerance;
-            if converged || iterations >= self.options.max_iterations {
-                result = Some((converged, kkt, prim, sec));
-                x.active = qp.active.clone();
-            }
-            if result.is_some() {
-                break;
-            }
-            // l1 merit line search.
-            nu = nu.max(1.5 * qp.lambda.iter().fold(0.0f64, |a, v| a.max(v.abs())));
-            let r1: f64 = r.iter().map(|v| v.abs()).sum();
-            let phi0 = self.cost(k, &x.a, &x.u) + nu * r1;
-            let dphi = grad.iter().zip(&qp.d).map(|(g, d)| g * d).sum::<f64>() - nu * r1;
-            let mut alpha = 1.0;
-            let mut accepted = None;
-            for _ in 0..16 {
-                let xt = self.step(&x, &qp.d, alpha, nm, nr);
-                let gt = self.ev.geometry(&st, &xt.s, &mut caches, false)?;
-                let rt = self.ev.residual(&gt, &xt.a, &xt.u);
-                let phi = self.cost(k, &xt.a, &xt.u) + nu * rt.iter().map(|v| v.abs()).sum::<f64>();
-                if phi <= phi0 + 1e-4 * alpha * dphi.min(0.0) {
-                    accepted = Some(xt);
-                    break;
-                }
-                alpha *= 0.5;
-            }
-            // The proximal weight adapts as a trust region: up when the linearisation
-            // overshoots, back down when full steps are accepted.
-            if alpha < 1.0 {
-                rho *= 10.0;
-            } else {
-                rho = (rho / 4.0).max(rho_min);
-            }
-            if rho > 1e4 * rho_min {
-                rho = 1e4 * rho_min;
-            }
-            let mut next = accepted.unwrap_or_else(|| self.step(&x, &qp.d, alpha, nm, nr));
-            next.active = qp.active.clone();
-            x = next;
-            iterations += 1;
-            g = self.ev.geometry(&st, &x.s, &mut caches, true)?;
-        }
-        self.contact_caches = caches;
-        let (converged, kkt_residual, prim, sec) =
-            result.unwrap_or((false, f64::NAN, f64::NAN, f64::NAN));
-        let ev = &self.ev;
-        let (mut q, mut qd, mut qdd) = (st.q.clone(), st.qd.clone(), st.qdd.clone());
-        for (j, &c) in ev.secondary.iter().enumerate() {
-            q[c] = x.s[j];
-            qd[c] = (x.s[j] - s_prev[j]) / self.processed.dt;
-            qdd[c] = 0.0;
-        }
-        let contacts = ev
-            .contacts
-            .iter()
-            .zip(&g.contact)
-            .map(|(p, c)| summarize_contact(p, &c.forces))
-            .collect();
-        let reserve_max = ev
-            .reserves
-            .iter()
-            .zip(&x.u)
-            .map(|(r, u)| (u * r.optimal_force).abs())
-            .fold(0.0, f64::max);
-        let sol = FrameSolution {
-            time: self.time[k],
-            converged,
-            iterations,
-            kkt_residual,
-            primary_residual_max: prim,
-            secondary_residual_max: sec,
-            reserve_max,
-            unsettled_subproblems,
-            muscle_forces: x
-                .a
-                .iter()
-                .zip(g.muscle_active_force.iter().zip(&g.muscle_passive_force))
-                .map(|(a, (f, p))| if *p == 0.0 { a * f } else { a * f + p })
-                .collect(),
-            activations: x.a.clone(),
-            reserve_controls: x.u.clone(),
-            q,
-            qd,
-            qdd,
-            contacts,
-            seconds: clock.elapsed().as_secs_f64(),
-        };
-        Ok((sol, x))
-    }
-
     /// The solver's secondary Jacobian `dR/ds` (rows x secondaries) at a reported frame (for
     /// tests that compare it with central differences of an independent residual).
     #[doc(hidden)]
@@ -958,122 +811,6 @@ impl<'m> ComakProblem<'m> {
             self.ev.contacts.iter().map(|c| c.new_cache()).collect();
         let g = self.ev.geometry(&st, &s, &mut caches, true)?;
         self.ev.secondary_jacobian(&st, &s, &sol.activations, &g)
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn step(&self, x: &Iterate, d: &[f64], alpha: f64, nm: usize, nr: usize) -> Iterate {
-        Iterate {
-            a: x.a.iter().zip(d).map(|(v, d)| v + alpha * d).collect(),
-            u: x.u
-                .iter()
-                .zip(&d[nm..])
-                .map(|(v, d)| v + alpha * d)
-                .collect(),
-            s: x.s
-                .iter()
-                .zip(&d[nm + nr..])
-                .zip(&self.scale)
-                .map(|((v, d), sc)| v + alpha * d * sc)
-                .collect(),
-            active: x.active.clone(),
-        }
-    }
-}
-
-/// The tolerances of a static settle (Newton on the secondary residuals).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct SettleLimits {
-    /// Largest secondary residual of a converged settle, N or N m.
-    pub force_tolerance: f64,
-    /// Largest Newton step of a converged settle, rad or m.
-    pub step_threshold: f64,
-    /// Newton iterations allowed.
-    pub max_iterations: u32,
-}
-
-/// Newton's method on the secondary rows of `ev`'s residual at the static state `st`
-/// (activations `a`, reserve controls `u` held), from `s` (model units; `scale` the internal
-/// unit of each secondary: 1 for radians, 1e-3 for metres), with a trust region of 0.05 rad or
-/// 2 mm per step and backtracking on the residual's norm. Converged when the largest residual
-/// is below `limits.force_tolerance` and the largest step below `limits.step_threshold`.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn settle_static(
-    ev: &Evaluator,
-    st: &FrameState,
-    mut s: Vec<f64>,
-    a: &[f64],
-    u: &[f64],
-    scale: &[f64],
-    limits: SettleLimits,
-    caches: &mut [ArticularContactCache],
-) -> Result<SettleReport> {
-    let ns = ev.secondary.len();
-    let np = ev.n_primary;
-    let mut it = 0;
-    loop {
-        let g = ev.geometry(st, &s, caches, true)?;
-        let r = ev.residual(&g, a, u);
-        let rs: Vec<f64> = r[np..].to_vec();
-        let res = rs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if it >= limits.max_iterations {
-            return Ok(SettleReport {
-                converged: false,
-                iterations: it,
-                residual_max: res,
-                secondary: s,
-            });
-        }
-        let j = ev.secondary_jacobian(st, &s, a, &g)?;
-        let mut k = faer::Mat::<f64>::zeros(ns, ns);
-        let mut b = faer::Mat::<f64>::zeros(ns, 1);
-        for r_ in 0..ns {
-            for c in 0..ns {
-                k[(r_, c)] = j[(np + r_, c)] * scale[c];
-            }
-            b[(r_, 0)] = -rs[r_];
-        }
-        use faer::linalg::solvers::Solve;
-        let x = k.partial_piv_lu().solve(&b);
-        let mut ds: Vec<f64> = (0..ns).map(|c| x[(c, 0)] * scale[c]).collect();
-        if ds.iter().any(|v| !v.is_finite()) {
-            return Err(MusculoError::InvalidInput(
-                "settle step: singular secondary Jacobian".into(),
-            ));
-        }
-        // Trust region: at most 0.05 rad or 2 mm per step.
-        let big = ds
-            .iter()
-            .zip(scale)
-            .map(|(d, sc)| d.abs() / if *sc < 1.0 { 2e-3 } else { 0.05 })
-            .fold(0.0, f64::max);
-        if big > 1.0 {
-            ds.iter_mut().for_each(|d| *d /= big);
-        }
-        let step_max = ds.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        if res <= limits.force_tolerance && step_max < limits.step_threshold {
-            return Ok(SettleReport {
-                converged: true,
-                iterations: it,
-                residual_max: res,
-                secondary: s,
-            });
-        }
-        // Backtracking on the residual's norm.
-        let norm0: f64 = rs.iter().map(|v| v * v).sum();
-        let mut alpha = 1.0;
-        let mut next = s.clone();
-        for _ in 0..12 {
-            next = s.iter().zip(&ds).map(|(v, d)| v + alpha * d).collect();
-            let g1 = ev.geometry(st, &next, caches, false)?;
-            let r1 = ev.residual(&g1, a, u);
-            let norm1: f64 = r1[np..].iter().map(|v| v * v).sum();
-            if norm1 < (1.0 - 1e-4 * alpha) * norm0 {
-                break;
-            }
-            alpha *= 0.5;
-        }
-        s = next;
-        it += 1;
     }
 }
 

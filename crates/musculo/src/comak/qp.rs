@@ -25,7 +25,9 @@ pub(crate) enum Bound {
 #[derive(Debug, Clone)]
 pub(crate) struct QpSolution {
     pub d: Vec<f64>,
-    /// Multipliers of `J d = b` (with the convention `H d + g + J^T lambda = z`).
+    /// Multipliers of `J d = b` (with the convention `H d + g + J^T lambda = z`; the SQP does
+    /// not use them, the closed-form test checks them).
+    #[cfg_attr(not(test), allow(dead_code))]
     pub lambda: Vec<f64>,
     pub active: Vec<Bound>,
     /// Whether the working set settled (otherwise the last iterate, feasible but not optimal,
