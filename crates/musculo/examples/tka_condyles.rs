@@ -11,10 +11,9 @@
 //! `cargo run --release -p arthro-musculo --example tka_condyles [lenhart2015.osim [cams-dir]]`
 use std::path::PathBuf;
 
-use arthro_geometry::PatellarButtonParams;
 use arthro_geometry::stl::{LengthUnit, StlOptions, read_stl};
 use arthro_musculo::read_model;
-use arthro_musculo::tka::{TkaImplant, TkaPlacement};
+use arthro_musculo::tka::{TkaImplant, TkaPlacement, default_button};
 use nalgebra::Vector3;
 
 fn main() {
@@ -28,7 +27,7 @@ fn main() {
         .get(2)
         .map_or_else(|| manifest.join("data/cams-innex"), PathBuf::from);
     let model = read_model(&osim).expect("model reads");
-    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).expect("implant");
+    let implant = TkaImplant::read_dir(&cams, default_button()).expect("implant");
     let placement = TkaPlacement::from_native(&model, &implant).expect("placement");
     // Native femoral cartilage (target of tf_contact) in the body frame (mm).
     let tf = model

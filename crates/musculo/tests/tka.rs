@@ -7,11 +7,10 @@ mod common;
 
 use std::path::{Path, PathBuf};
 
-use arthro_geometry::PatellarButtonParams;
 use arthro_geometry::stl::{LengthUnit, StlOptions, read_stl};
 use arthro_musculo::contact::ArticularContactModel;
 use arthro_musculo::model::ContactMesh;
-use arthro_musculo::tka::{TkaImplant, TkaPlacement, build_tka_model};
+use arthro_musculo::tka::{TkaImplant, TkaPlacement, build_tka_model, default_button};
 use arthro_musculo::{Model, read_model};
 use nalgebra::{Point3, Vector3};
 
@@ -75,7 +74,7 @@ fn build(slope_rad: f64) -> Option<Built> {
     let lenhart = common::lenhart_osim()?;
     let cams = cams_dir()?;
     let native = read_model(&lenhart).unwrap();
-    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let implant = TkaImplant::read_dir(&cams, default_button()).unwrap();
     let placement = TkaPlacement::from_native(&native, &implant)
         .unwrap()
         .with_tibial_slope(slope_rad);
@@ -225,7 +224,7 @@ fn initial_gaps_match_the_scipy_reference_at_the_cams_seat() {
         return;
     };
     let native = read_model(&lenhart).unwrap();
-    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let implant = TkaImplant::read_dir(&cams, default_button()).unwrap();
     let placement = TkaPlacement::from_native(&native, &implant).unwrap();
     let g = arthro_musculo::tka::initial_gaps(&native, &implant, &placement).unwrap();
     let csv = std::fs::read_to_string(

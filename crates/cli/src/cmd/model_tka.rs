@@ -5,9 +5,10 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
-use arthro_geometry::PatellarButtonParams;
 use arthro_musculo::read_model;
-use arthro_musculo::tka::{ComponentPlacement, TkaImplant, TkaPlacement, build_tka_model};
+use arthro_musculo::tka::{
+    ComponentPlacement, TkaImplant, TkaPlacement, build_tka_model, default_button,
+};
 
 /// Arguments of `arthro model tka`.
 #[derive(clap::Args, Debug)]
@@ -42,7 +43,7 @@ pub fn run(a: TkaArgs) -> anyhow::Result<()> {
         a.slope_deg
     );
     let native = read_model(&a.model)?;
-    let implant = TkaImplant::read_dir(&a.implant, PatellarButtonParams::typical())?;
+    let implant = TkaImplant::read_dir(&a.implant, default_button())?;
     let placement =
         TkaPlacement::from_native(&native, &implant)?.with_tibial_slope(a.slope_deg.to_radians());
     let stem = a

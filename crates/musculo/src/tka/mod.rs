@@ -79,6 +79,25 @@ pub const CAMS_OSIM: &str = "cams_Mplus_right_contact.osim";
 /// The button's dome, as written next to the TKA model.
 pub const BUTTON_STL: &str = "patella_button_dome.stl";
 
+/// Element size of the TKA model's dome button (mm): 0.7 mm gives 4664 dome triangles of median
+/// area 0.24 mm^2, lenhart2015's patellar cartilage resolution (6052 triangles, median 0.23
+/// mm^2; the femoral cartilage's median is 0.23 mm^2 too). Why not the geometry crate's 1 mm
+/// (2338 triangles, median 0.48 mm^2): a dome on the component's trochlea touches over 1 to 20
+/// mm^2 at the 1 to 300 N of walking, so at 1 mm a handful of elements carries the
+/// patellofemoral force and each element entering contact changes its stiffness by a large
+/// fraction, a kink COMAK's optimisation has to step across (crate README, "The TKA model end to
+/// end").
+pub const BUTTON_ELEMENT_SIZE_MM: f64 = 0.7;
+
+/// The TKA model's dome button: [`PatellarButtonParams::typical`]'s shape (35 mm diameter, 25
+/// mm dome radius, 9 mm thick) meshed at [`BUTTON_ELEMENT_SIZE_MM`].
+pub fn default_button() -> PatellarButtonParams {
+    PatellarButtonParams {
+        element_size_mm: BUTTON_ELEMENT_SIZE_MM,
+        ..PatellarButtonParams::typical()
+    }
+}
+
 /// Elastic modulus of CoCrMo (Pa), the femoral component's.
 pub const COCRMO_MODULUS_PA: f64 = 210e9;
 /// Poisson's ratio of CoCrMo (a handbook value; it does not enter a rigid surface's contact).
