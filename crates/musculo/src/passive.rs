@@ -124,8 +124,8 @@ pub struct PassiveFlexionOptions {
     pub force_tolerance: f64,
     /// Largest Newton step of a converged angle, rad or m (default 1e-6).
     pub step_tolerance: f64,
-    /// Newton iterations allowed per angle (default 400: the settle step takes full Newton
-    /// steps within its trust region, without a line search, and from a start that overlaps
+    /// Newton iterations allowed per angle (default 400: the settle step takes Newton steps
+    /// shortened to its per-coordinate bound with backtracking, and from a start that overlaps
     /// the contact (the TKA model at 7 deg tibial slope: the inlay's anterior rim 2.4 mm into
     /// the femoral component at the default pose) it needs about 200 at the first angle; the
     /// later angles, warm-started, need about 10).

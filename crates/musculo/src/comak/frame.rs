@@ -14,8 +14,9 @@ use crate::error::{MusculoError, Result};
 /// far above the force tolerance, far below the imbalance a new frame's loads leave at the
 /// previous frame's pose (1e2 to 1e5 N on the total-knee model's walking trial). The restoration
 /// only brings the secondary coordinates near the contact's equilibrium; the SQP converges from
-/// there. Measured on the TKA model's walking trial at 7 deg slope: stopping at 1e-3, 1e-1 and 1
-/// N takes 6.8, 6.3 and 5.8 restoration iterations per frame, every frame converging.
+/// there. Measured on the TKA model's walking trial at 7 deg slope (with this line search before
+/// its chord corrections): stopping at 1e-3, 1e-1 and 1 N took 6.8, 6.3 and 5.8 restoration
+/// iterations per frame, every frame converging with each.
 const RESTORE_TOLERANCE: f64 = 1.0;
 /// Newton iterations of the restoration (it stops earlier at [`RESTORE_TOLERANCE`]).
 const RESTORE_ITERATIONS: u32 = 30;
@@ -23,10 +24,11 @@ const RESTORE_ITERATIONS: u32 = 30;
 const ARMIJO: f64 = 1e-4;
 /// Halvings of the step before the line search gives up (and takes the shortest step).
 const BACKTRACKS: u32 = 16;
-/// Chord corrections of each trial point's secondary coordinates (measured on the TKA model's
-/// walking trial at 13 slopes from -5 to 19 deg: with none, the most SQP iterations of a frame
-/// were 11 to 22 and one frame of the recalibrated model at 7 deg stopped at 25; with one, 15
-/// to 25; with two, 7 to 20).
+/// Chord corrections of each trial point's secondary coordinates. Measured on the TKA model's
+/// walking trial at the 13 slopes from -5 to 19 deg and on the recalibrated model at 0 and 7
+/// deg: without them 3.9-4.6 SQP iterations per frame, the most of a frame 11-19, and one frame
+/// of the recalibrated model at 7 deg stopped at 25; with two, 2.8-3.4 per frame, the most 7-20,
+/// every frame converged; on lenhart2015's native walking 2.4 and 1.5 per frame.
 const CHORD_CORRECTIONS: u32 = 2;
 
 impl ComakProblem<'_> {
