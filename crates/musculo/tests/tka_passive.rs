@@ -252,6 +252,43 @@ fn tka_comak_walking_converges_at_7_deg_slope() {
     }
 }
 
+/// COMAK's settle step at the walking trial's first frame on the TKA model at -5 deg slope
+/// (muscles at 2 %, no external loads): Newton's method stalled there at an 851 N residual
+/// (the knee rotation's step alternating in sign, its backtracking cutting every step below
+/// 1/64) through the 200 iterations; with the switch to pseudo-transient continuation it
+/// settles (184 iterations measured).
+#[test]
+fn tka_comak_settle_converges_at_minus_5_deg_slope() {
+    use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem};
+    use arthro_musculo::comak_settings::ComakSettings;
+    let (Some(lenhart), Some(cams), Some(data)) =
+        (common::lenhart_osim(), cams_dir(), common::lenhart_dir())
+    else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, default_button()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant)
+        .unwrap()
+        .with_tibial_slope((-5f64).to_radians());
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let mut settings = ComakSettings::read(data.join("walking_tka_comak_settings.xml")).unwrap();
+    settings.model_file = built.osim.clone();
+    settings.stop_time = settings.start_time;
+    let inputs = ComakInputs::read(&settings).unwrap();
+    let options = ComakOptions::from_settings(&settings);
+    let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
+    let settle = problem.settle().unwrap();
+    println!("{settle:?}");
+    assert!(
+        settle.converged && settle.residual_max <= 1e-3,
+        "{} iterations, residual {}",
+        settle.iterations,
+        settle.residual_max
+    );
+}
+
 /// Both condyles loaded on the recalibrated TKA model: the ligaments recalibrated as Guo et al.
 /// 2024 (the bundles of `GUO2024_RECALIBRATED` to 2 % strain at full extension, settled with
 /// the muscles at 2 %, iterated to 0.01 %: the crate README's command), then passive flexion
