@@ -70,16 +70,39 @@ fn quick_musculoskeletal_sweep_writes_every_output_and_lists_unconverged_frames(
         .map(|r| r[2].parse::<usize>().unwrap() - r[3].parse::<usize>().unwrap())
         .sum();
     assert!(conv.iter().all(|r| r[2] == "10"), "{conv:?}");
+    // A regression bound, not a reference: with COMAK's frame restoration and reduced-cost
+    // line search (arthro-musculo's `comak/frame.rs`), 59 of these 60 frames converge; walking
+    // at 19 deg stalls at t = 1.21 s (KKT residual 1.9e-3, the same at 200 iterations).
+    assert!(
+        unconverged <= 1,
+        "{unconverged} of 60 quick frames did not converge: {conv:?}"
+    );
     if unconverged == 0 {
         assert!(run.status.success(), "{stdout}\n{stderr}");
         assert!(report.contains("Every frame of every simulation converged."));
+        assert!(!report.contains("did not converge"), "{report}");
     } else {
         assert!(
             !run.status.success(),
             "unconverged frames must fail the run"
         );
-        assert!(stderr.contains("did not converge"), "{stderr}");
-        assert!(report.contains("did not converge"), "the report lists them");
+        // Each simulation with unconverged frames is listed, on stderr and in the report, with
+        // convergence.csv's count; the others are not.
+        for r in &conv {
+            let missing = r[2].parse::<usize>().unwrap() - r[3].parse::<usize>().unwrap();
+            let slope: f64 = r[1].parse().unwrap();
+            let line = format!(
+                "{} slope {slope:+} deg: {missing} of 10 frames did not converge",
+                r[0]
+            );
+            assert_eq!(stderr.contains(&line), missing > 0, "{line}\n{stderr}");
+            assert_eq!(report.contains(&line), missing > 0, "{line}");
+        }
+        // The verdicts judged again with the unconverged frames in.
+        assert!(
+            report.contains("unconverged frame(s) counted as converged"),
+            "{report}"
+        );
     }
 
     let (header, sweep) = read_csv(&out.join("sweep.csv"));

@@ -6,8 +6,8 @@ use std::fmt::Write as _;
 use super::findings::{NEARLY_UNCHANGED, STRONG, findings};
 use super::job::Provenance;
 use super::models::{Models, RECALIBRATION_ITERATIONS, Recalibrate, TARGET_STRAIN};
-use super::run::{Activity, Batch};
-use super::tables::{Computed, FORCE_OUTPUTS, OUTPUTS, Row, ligament_names};
+use super::run::{Activity, ActivityResults, Batch};
+use super::tables::{self, Computed, FORCE_OUTPUTS, OUTPUTS, Row, ligament_names};
 use super::{ACTIVITIES, BASELINE_SLOPE_DEG, LIGAMENTS};
 use crate::study::{Claim, ClaimCounts, ClaimsTable};
 use arthro::musculo::tka;
@@ -283,8 +283,87 @@ fn convergence(b: &Batch, c: &Computed) -> String {
         for f in &b.failures {
             let _ = writeln!(r, "- {f}");
         }
+        if let Some(text) = sensitivity(b) {
+            let _ = writeln!(r, "\n{text}");
+        }
     }
     r
+}
+
+/// The batch with every solved frame of a complete simulation counted as converged (the
+/// values an unconverged frame stopped at, as `frames.csv` has them).
+fn with_every_solved_frame(b: &Batch) -> Batch {
+    Batch {
+        slopes_deg: b.slopes_deg.clone(),
+        activities: b
+            .activities
+            .iter()
+            .map(|a| ActivityResults {
+                label: a.label,
+                time_s: a.time_s.clone(),
+                per_slope: a
+                    .per_slope
+                    .iter()
+                    .map(|r| {
+                        r.clone().map(|mut s| {
+                            s.converged = vec![true; s.converged.len()];
+                            s
+                        })
+                    })
+                    .collect(),
+            })
+            .collect(),
+        failures: Vec::new(),
+        ..*b
+    }
+}
+
+/// Whether the unconverged frames could move a verdict: the claims judged again with them
+/// counted as converged, and every verdict that differs (`None` when every frame converged).
+fn sensitivity(b: &Batch) -> Option<String> {
+    let unconverged = b.frames - b.converged_frames;
+    if unconverged == 0 {
+        return None;
+    }
+    let all = with_every_solved_frame(b);
+    let (now, then) = (
+        findings(b, &tables::compute(b)),
+        findings(&all, &tables::compute(&all)),
+    );
+    let changed: Vec<String> = now
+        .iter()
+        .zip(&then)
+        .flat_map(|((id, x), (_, y))| {
+            [
+                ("direction", x.direction, y.direction),
+                ("magnitude", x.magnitude, y.magnitude),
+            ]
+            .into_iter()
+            .filter(|(_, p, q)| p != q)
+            .map(move |(what, p, q)| {
+                format!(
+                    "row {id} in {what}: {} with them, {} without",
+                    q.word(),
+                    p.word()
+                )
+            })
+        })
+        .collect();
+    let counts = ClaimCounts::of(&then.iter().map(|(_, k)| k.clone()).collect::<Vec<_>>());
+    Some(format!(
+        "Judged again with the {unconverged} unconverged frame(s) counted as converged (the \
+         values they stopped at, in `frames.csv`), {}: {} of the {} testable in direction hold \
+         in direction and {} of the {} in magnitude.",
+        if changed.is_empty() {
+            "every finding keeps its verdicts".to_string()
+        } else {
+            format!("verdicts change ({})", changed.join("; "))
+        },
+        counts.direction_holds,
+        counts.direction_testable,
+        counts.magnitude_holds,
+        counts.magnitude_testable
+    ))
 }
 
 fn timing(b: &Batch, models: &Models) -> String {
@@ -367,4 +446,78 @@ fn relation() -> String {
      measured loads as given at every slope, where the paper (and this run) let the muscles \
      and the soft tissues answer the slope.\n"
         .to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::run::Series;
+    use super::*;
+
+    /// Two frames per simulation at -5, 7 and 19 deg, only the quadriceps set: walking's peaks
+    /// fall 300 -> 290 -> 280 N over the converged frames, the squat's 500 -> 480 -> 460 N (the AP
+    /// translation, which finding 1's per-frame test reads, constant).
+    fn batch(walking_19_second_frame: f64, converged: bool) -> Batch {
+        let series = |q: [f64; 2], c: [bool; 2]| Series {
+            time_s: vec![0.0, 0.01],
+            converged: c.to_vec(),
+            quadriceps_n: q.to_vec(),
+            ap_mm: vec![0.0; 2],
+            ligament_n: vec![Vec::new(); LIGAMENTS.len()],
+            window_frames: 2,
+            ..Series::default()
+        };
+        let walking = vec![
+            Ok(series([300.0, 250.0], [true, true])),
+            Ok(series([290.0, 250.0], [true, true])),
+            Ok(series([280.0, walking_19_second_frame], [true, converged])),
+        ];
+        let squat = [500.0, 480.0, 460.0]
+            .iter()
+            .map(|q| Ok(series([*q, 400.0], [true, true])))
+            .collect();
+        Batch {
+            slopes_deg: vec![-5.0, 7.0, 19.0],
+            activities: vec![
+                ActivityResults {
+                    label: "walking",
+                    time_s: vec![0.0, 0.01],
+                    per_slope: walking,
+                },
+                ActivityResults {
+                    label: "squat",
+                    time_s: vec![0.0, 0.01],
+                    per_slope: squat,
+                },
+            ],
+            failures: Vec::new(),
+            body_weight_n: 600.0,
+            wall_seconds: 0.0,
+            window_frames: 12,
+            frames: 12,
+            converged_frames: if converged { 12 } else { 11 },
+            cpu_seconds: 0.0,
+        }
+    }
+
+    #[test]
+    fn the_unconverged_frames_are_judged_in_and_a_changed_verdict_is_named() {
+        // Every frame converged: nothing to judge again.
+        assert_eq!(sensitivity(&batch(400.0, true)), None);
+        // Walking at 19 deg stopped at 400 N in its unconverged frame: counted in, the walking
+        // peaks go 300, 290, 400 N (r_s +0.5), and the quadriceps no longer falls.
+        let text = sensitivity(&batch(400.0, false)).unwrap();
+        assert!(
+            text.contains("row 9 in direction: does not hold with them, holds without"),
+            "{text}"
+        );
+        // Below the converged frame's 280 N, it moves nothing.
+        let text = sensitivity(&batch(250.0, false)).unwrap();
+        assert!(text.contains("every finding keeps its verdicts"), "{text}");
+        // The counting itself leaves the batch's frames and values alone.
+        let b = batch(400.0, false);
+        let all = with_every_solved_frame(&b);
+        let s = all.activities[0].per_slope[2].as_ref().unwrap();
+        assert_eq!(s.converged, vec![true, true]);
+        assert_eq!(s.quadriceps_n, vec![280.0, 400.0]);
+    }
 }

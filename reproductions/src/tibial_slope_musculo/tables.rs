@@ -6,10 +6,12 @@
 //! A simulation's statistics use its own converged frames (an unconverged frame is left out;
 //! the report gives every simulation's count), and a simulation that stopped before the end of
 //! its window has no row. (The frames that converged in every model of the activity, the
-//! joint-level study's rule, were too few on the TKA model, 26 of 112 in walking, to stand for
-//! the cycle; they are used only for the per-frame correlation of finding 1 and counted in the
-//! report. Once every frame converges the two rules agree.) Definitions, as the joint-level
-//! study's where the column is the same:
+//! joint-level study's rule, are used only for the per-frame correlation of finding 1 and
+//! counted in the report: with the earlier COMAK solver they were too few to stand for the
+//! cycle, 21 of 112 in walking, and with today's a frame left out of one model would be left
+//! out of all 13, as walking's 1.79 s, near the axial peak, would be. Once every frame
+//! converges the two rules agree.) Definitions, as the joint-level study's where the column is
+//! the same:
 //!
 //! | column | statistic |
 //! |---|---|
