@@ -33,7 +33,7 @@ use crate::derivative::VelocityBasis;
 use crate::friction::Friction;
 use crate::law::{LawPoint, LawVisitor, PressureLaw};
 use crate::layer::InsertLayer;
-use crate::surface::{FemoralSurface, NO_TRIANGLE};
+use crate::surface::{FemoralSurface, NO_TRIANGLE, SurfaceHit};
 
 /// Largest search window (mm): half a metre, beyond the size of any knee component.
 pub const MAX_WINDOW_MM: f64 = 500.0;
@@ -91,7 +91,11 @@ impl Default for ContactOptions {
 /// of the trial, not a speed-up, and [`ContactCache::clear`] keeps it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactCache {
-    pub(crate) entries: Vec<CacheEntry>,
+    /// The elements' memories, [`LANES`] to a block (element `i` in lane `i % LANES` of block
+    /// `i / LANES`; the lanes past the last element stay empty).
+    pub(crate) blocks: Vec<CacheBlock>,
+    /// Number of elements.
+    elements: usize,
     /// The friction state: per element, the femoral material point (femoral frame, mm) from
     /// which its slip is measured ([`crate::friction`]); `None` before any reference.
     pub(crate) friction_anchors: Option<Vec<Vector3<f64>>>,
@@ -127,23 +131,132 @@ impl CacheEntry {
     };
 }
 
+/// Elements per block of the pass: the lanes whose transform and culling tests run side by side
+/// (vectorised), structure of arrays.
+pub(crate) const LANES: usize = 8;
+
+/// The memories ([`CacheEntry`]) of [`LANES`] consecutive elements, structure of arrays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CacheBlock {
+    hint: [u32; LANES],
+    queried: [bool; LANES],
+    segment: [bool; LANES],
+    margin: [f64; LANES],
+    /// `anchor` by coordinate.
+    anchor: [[f64; LANES]; 3],
+    /// `seg_dir` by coordinate.
+    seg_dir: [[f64; LANES]; 3],
+}
+
+impl CacheBlock {
+    const EMPTY: Self = Self {
+        hint: [NO_TRIANGLE; LANES],
+        queried: [false; LANES],
+        segment: [false; LANES],
+        margin: [0.0; LANES],
+        anchor: [[0.0; LANES]; 3],
+        seg_dir: [[0.0; LANES]; 3],
+    };
+
+    /// Lane `l`'s memory.
+    #[inline(always)]
+    fn get(&self, l: usize) -> CacheEntry {
+        CacheEntry {
+            hint: self.hint[l],
+            queried: self.queried[l],
+            segment: self.segment[l],
+            margin: self.margin[l],
+            anchor: Vector3::new(self.anchor[0][l], self.anchor[1][l], self.anchor[2][l]),
+            seg_dir: Vector3::new(self.seg_dir[0][l], self.seg_dir[1][l], self.seg_dir[2][l]),
+        }
+    }
+
+    /// Stores lane `l`'s memory.
+    #[inline(always)]
+    fn set(&mut self, l: usize, e: &CacheEntry) {
+        self.hint[l] = e.hint;
+        self.queried[l] = e.queried;
+        self.segment[l] = e.segment;
+        self.margin[l] = e.margin;
+        for k in 0..3 {
+            self.anchor[k][l] = e.anchor[k];
+            self.seg_dir[k][l] = e.seg_dir[k];
+        }
+    }
+}
+
+/// The layer's centroids and normals (tibial frame) of [`LANES`] consecutive elements, by
+/// coordinate (the lanes past the last element hold zeros and are never read back).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LayerBlock {
+    c: [[f64; LANES]; 3],
+    n: [[f64; LANES]; 3],
+}
+
+impl LayerBlock {
+    /// The centroids and normals in the femoral frame, `m (c - o)` and `m n` by coordinate,
+    /// for `m` the rotation from the tibial to the femoral frame (rows) and `o` the femoral
+    /// origin in the tibial frame: as nalgebra's `m * (c - o)` and `m * n` compute them,
+    /// `(m_r0 x + m_r1 y) + m_r2 z` for row `r`, so the same bits.
+    #[inline(always)]
+    fn in_femoral_frame(
+        &self,
+        m: &[[f64; 3]; 3],
+        o: &Vector3<f64>,
+    ) -> ([[f64; LANES]; 3], [[f64; LANES]; 3]) {
+        let mut c = [[0.0; LANES]; 3];
+        let mut n = [[0.0; LANES]; 3];
+        for l in 0..LANES {
+            let x = [self.c[0][l] - o.x, self.c[1][l] - o.y, self.c[2][l] - o.z];
+            let v = [self.n[0][l], self.n[1][l], self.n[2][l]];
+            for r in 0..3 {
+                c[r][l] = m[r][0] * x[0] + m[r][1] * x[1] + m[r][2] * x[2];
+                n[r][l] = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
+            }
+        }
+        (c, n)
+    }
+}
+
+/// The layer's centroids and normals in blocks of [`LANES`].
+fn layer_blocks(layer: &InsertLayer) -> Vec<LayerBlock> {
+    let n = layer.len();
+    (0..n.div_ceil(LANES))
+        .map(|b| {
+            let mut block = LayerBlock {
+                c: [[0.0; LANES]; 3],
+                n: [[0.0; LANES]; 3],
+            };
+            for l in 0..LANES.min(n - b * LANES) {
+                let i = b * LANES + l;
+                for k in 0..3 {
+                    block.c[k][l] = layer.centroids[i][k];
+                    block.n[k][l] = layer.normals[i][k];
+                }
+            }
+            block
+        })
+        .collect()
+}
+
 impl ContactCache {
     /// An empty cache for a layer of `elements` elements.
     pub fn new(elements: usize) -> Self {
         Self {
-            entries: vec![CacheEntry::EMPTY; elements],
+            blocks: vec![CacheBlock::EMPTY; elements.div_ceil(LANES)],
+            elements,
             friction_anchors: None,
         }
     }
 
     /// Number of elements the cache was built for.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.elements
     }
 
     /// Whether the cache has no elements.
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.elements == 0
     }
 
     /// Whether the cache holds a friction state (set by [`ContactModel::reset_friction`] or
@@ -160,7 +273,7 @@ impl ContactCache {
     /// Forgets the search memory (the friction state is kept: it is the trial's state, not a
     /// speed-up; [`ContactCache::clear_friction`] forgets it).
     pub fn clear(&mut self) {
-        self.entries.iter_mut().for_each(|e| *e = CacheEntry::EMPTY);
+        self.blocks.iter_mut().for_each(|b| *b = CacheBlock::EMPTY);
     }
 }
 
@@ -308,6 +421,8 @@ impl Sparse {
 #[derive(Debug, Clone)]
 pub struct ContactModel<L> {
     layer: InsertLayer,
+    /// The layer's centroids and normals by blocks of lanes, for the element pass.
+    blocks: Vec<LayerBlock>,
     surface: FemoralSurface,
     law: L,
     options: ContactOptions,
@@ -329,6 +444,7 @@ impl<L: PressureLaw> ContactModel<L> {
     /// A model with the default [`ContactOptions`].
     pub fn new(layer: InsertLayer, surface: FemoralSurface, law: L) -> Self {
         Self {
+            blocks: layer_blocks(&layer),
             layer,
             surface,
             law,
@@ -594,7 +710,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let (pass, deep) = self.law.visit_concrete(ElementLoop {
             model: self,
             frame: &frame,
-            entries: &mut cache.entries,
+            blocks: &mut cache.blocks,
         });
         let deep = deep
             .iter()
@@ -616,44 +732,135 @@ impl<L: PressureLaw> ContactModel<L> {
         Ok(pass)
     }
 
-    /// One element: cull, cast, law (`law` is the model's, or the concrete law it holds). Writes
-    /// the element's depth and pressure where they differ from those of an element with no
-    /// surface in reach (`-inf`, 0), and records it in `out` if it is in contact, its law
-    /// failed or it lies deeper in the femur than the window.
+    /// The elements of block `b` (`depth` and `pressure` its elements' slots): first, side by
+    /// side in lanes, each element's centroid and normal in the femoral frame and the tests
+    /// that skip it (outside the femur's box grown by the window; a clearance certificate that
+    /// holds), then [`Self::element`] for each element they do not skip. The lanes compute
+    /// what the element-by-element code computed, with the same operations in the same order
+    /// (nalgebra's `Matrix3 * Vector3` is `(m0 x + m1 y) + m2 z` by row, its `norm_squared`
+    /// `(x x + y y) + z z`), so the same bits and the same decisions.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn block<M: PressureLaw>(
+        &self,
+        law: &M,
+        b: usize,
+        f: &Frame,
+        memory: &mut CacheBlock,
+        out: &mut Sparse,
+        depth: &mut [f64],
+        pressure: &mut [f64],
+    ) {
+        let geo = &self.blocks[b];
+        let w = f.window;
+        let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|k| f.rot_t[(r, k)]));
+        let (o, lo, hi) = (f.origin, f.lo, f.hi);
+        let ww = w * w;
+        let (c, n) = geo.in_femoral_frame(&m, &o);
+        let mut skip = [false; LANES];
+        for l in 0..LANES {
+            // The search segment stays within w of the centroid in every coordinate: an
+            // element whose centroid is farther than w outside the femur's box cannot touch it.
+            let outside = (c[0][l] < lo[0])
+                | (c[0][l] > hi[0])
+                | (c[1][l] < lo[1])
+                | (c[1][l] > hi[1])
+                | (c[2][l] < lo[2])
+                | (c[2][l] > hi[2]);
+            // The clearance certificates (see ContactCache).
+            let d = [
+                c[0][l] - memory.anchor[0][l],
+                c[1][l] - memory.anchor[1][l],
+                c[2][l] - memory.anchor[2][l],
+            ];
+            let e = [
+                n[0][l] - memory.seg_dir[0][l],
+                n[1][l] - memory.seg_dir[1][l],
+                n[2][l] - memory.seg_dir[2][l],
+            ];
+            let dc = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let margin = memory.margin[l];
+            let certified = (margin > 0.0) & (dc < margin * margin);
+            // A segment certificate: no point of the segment has moved as far as its
+            // clearance. Each part below half the margin suffices, and needs no root.
+            let dn = ww * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+            let half = 0.25 * margin * margin;
+            let segment_clear = ((dc < half) & (dn < half)) | (dc.sqrt() + dn.sqrt() < margin);
+            skip[l] = outside | (certified & (!memory.segment[l] | segment_clear));
+        }
+        // The elements with a hint from the last evaluation: the first step of their walk side
+        // by side ([`FemoralSurface::first_steps`]); where it hits, that is the cast's hit.
+        let triangles = self.surface.len();
+        let walk: [bool; LANES] = std::array::from_fn(|l| {
+            !skip[l] && memory.hint[l] != NO_TRIANGLE && (memory.hint[l] as usize) < triangles
+        });
+        let (hit, toi, reversed) = if walk.iter().any(|&x| x) {
+            let mut origin = [[0.0; LANES]; 3];
+            for k in 0..3 {
+                for l in 0..LANES {
+                    origin[k][l] = c[k][l] - n[k][l] * w;
+                }
+            }
+            self.surface
+                .first_steps(&origin, &n, 2.0 * w, &memory.hint, &walk)
+        } else {
+            ([false; LANES], [0.0; LANES], [false; LANES])
+        };
+        for l in 0..depth.len() {
+            if skip[l] {
+                continue;
+            }
+            if hit[l] {
+                memory.margin[l] = 0.0;
+                let hit = SurfaceHit {
+                    toi: toi[l],
+                    triangle: memory.hint[l],
+                    reversed: reversed[l],
+                };
+                self.on_hit(
+                    law,
+                    b * LANES + l,
+                    &hit,
+                    f,
+                    out,
+                    (&mut depth[l], &mut pressure[l]),
+                );
+                continue;
+            }
+            let mut entry = memory.get(l);
+            self.element(
+                law,
+                b * LANES + l,
+                &Vector3::new(c[0][l], c[1][l], c[2][l]),
+                &Vector3::new(n[0][l], n[1][l], n[2][l]),
+                f,
+                &mut entry,
+                out,
+                (&mut depth[l], &mut pressure[l]),
+            );
+            memory.set(l, &entry);
+        }
+    }
+
+    /// One element that no culling test skipped ([`Self::block`]; `c` and `n` its centroid
+    /// and normal in the femoral frame): cast, certificate, law (`law` is the model's, or the
+    /// concrete law it holds). Writes the element's depth and pressure where they differ from
+    /// those of an element with no surface in reach (`-inf`, 0), and records it in `out` if it
+    /// is in contact, its law failed or it lies deeper in the femur than the window.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn element<M: PressureLaw>(
         &self,
         law: &M,
         i: usize,
+        c: &Vector3<f64>,
+        n: &Vector3<f64>,
         f: &Frame,
         memory: &mut CacheEntry,
         out: &mut Sparse,
         (depth_out, pressure_out): (&mut f64, &mut f64),
     ) {
-        let w = f.window;
-        let c = f.rot_t * (self.layer.centroids[i] - f.origin);
-        // The search segment stays within w of the centroid in every coordinate: an element
-        // whose centroid is farther than w outside the femur's box cannot touch it.
-        if (0..3).any(|k| c[k] < f.lo[k] || c[k] > f.hi[k]) {
-            return;
-        }
-        // The clearance certificates (see ContactCache).
-        let certified = memory.margin > 0.0
-            && (c - memory.anchor).norm_squared() < memory.margin * memory.margin;
-        if certified && !memory.segment {
-            return;
-        }
-        let n = f.rot_t * self.layer.normals[i];
-        // A segment certificate: no point of the segment has moved as far as its clearance.
-        if certified && {
-            // Each part below half the margin suffices, and needs no root.
-            let dc = (c - memory.anchor).norm_squared();
-            let dn = w * w * (n - memory.seg_dir).norm_squared();
-            let half = 0.25 * memory.margin * memory.margin;
-            (dc < half && dn < half) || dc.sqrt() + dn.sqrt() < memory.margin
-        } {
-            return;
-        }
+        let (c, n, w) = (*c, *n, f.window);
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
             // No surface on the segment: certify how far the surface is, up to 4 w (margin
             // D - w, none for a near miss with D <= w). An element that missed before and has
@@ -699,7 +906,22 @@ impl<L: PressureLaw> ContactModel<L> {
         };
         memory.hint = hit.triangle;
         memory.margin = 0.0;
-        let depth = w - hit.toi;
+        self.on_hit(law, i, &hit, f, out, (depth_out, pressure_out));
+    }
+
+    /// What an element whose ray hit the femoral surface (`hit`) records: its depth, and in
+    /// contact its pressure and state ([`Self::element`]).
+    #[inline(always)]
+    fn on_hit<M: PressureLaw>(
+        &self,
+        law: &M,
+        i: usize,
+        hit: &SurfaceHit,
+        f: &Frame,
+        out: &mut Sparse,
+        (depth_out, pressure_out): (&mut f64, &mut f64),
+    ) {
+        let depth = f.window - hit.toi;
         *depth_out = depth;
         if depth <= 0.0 {
             // A gap: its hit normal serves nothing (only elements in contact keep theirs).
@@ -713,7 +935,7 @@ impl<L: PressureLaw> ContactModel<L> {
                         element: i,
                         depth,
                         law,
-                        hit_normal: f.rot * self.surface.hit_normal(&hit),
+                        hit_normal: f.rot * self.surface.hit_normal(hit),
                     });
                 }
             }
@@ -776,63 +998,51 @@ impl<L: PressureLaw> ContactModel<L> {
 struct ElementLoop<'a, L> {
     model: &'a ContactModel<L>,
     frame: &'a Frame,
-    entries: &'a mut [CacheEntry],
+    blocks: &'a mut [CacheBlock],
 }
 
 impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
     type Output = (ElementPass, Vec<(usize, f64)>);
 
     fn visit<M: PressureLaw>(self, law: &M) -> Self::Output {
-        /// Elements per task of the parallel pass.
-        const CHUNK: usize = 256;
+        /// Blocks of [`LANES`] elements per task of the parallel pass (256 elements).
+        const CHUNK: usize = 256 / LANES;
         let Self {
             model,
             frame,
-            entries,
+            blocks,
         } = self;
-        let n = entries.len();
+        let n = model.layer.len();
         // An element with no surface in reach keeps these.
         let mut depth = vec![f64::NEG_INFINITY; n];
         let mut pressure = vec![0.0; n];
-        let sparse = if model.options.parallel {
-            let parts: Vec<Sparse> = entries
-                .par_chunks_mut(CHUNK)
-                .zip(depth.par_chunks_mut(CHUNK))
-                .zip(pressure.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(|(k, ((entries, depth), pressure))| {
-                    let mut part = Sparse::default();
-                    for (j, memory) in entries.iter_mut().enumerate() {
-                        let i = k * CHUNK + j;
-                        model.element(
-                            law,
-                            i,
-                            frame,
-                            memory,
-                            &mut part,
-                            (&mut depth[j], &mut pressure[j]),
-                        );
-                    }
-                    part
+        // The blocks of one stretch of the layer, `first` the index of its first block.
+        let run =
+            |first: usize, blocks: &mut [CacheBlock], depth: &mut [f64], pressure: &mut [f64]| {
+                pulp::Arch::new().dispatch(Stretch {
+                    model,
+                    law,
+                    frame,
+                    first,
+                    blocks,
+                    depth,
+                    pressure,
                 })
+            };
+        let sparse = if model.options.parallel {
+            let parts: Vec<Sparse> = blocks
+                .par_chunks_mut(CHUNK)
+                .zip(depth.par_chunks_mut(CHUNK * LANES))
+                .zip(pressure.par_chunks_mut(CHUNK * LANES))
+                .enumerate()
+                .map(|(k, ((blocks, depth), pressure))| run(k * CHUNK, blocks, depth, pressure))
                 .collect();
             parts.into_iter().fold(Sparse::default(), |mut all, part| {
                 all.append(part);
                 all
             })
         } else {
-            let mut all = Sparse::default();
-            for (i, memory) in entries.iter_mut().enumerate() {
-                model.element(
-                    law,
-                    i,
-                    frame,
-                    memory,
-                    &mut all,
-                    (&mut depth[i], &mut pressure[i]),
-                );
-            }
-            all
+            run(0, blocks, &mut depth, &mut pressure)
         };
         let pass = ElementPass {
             depth,
@@ -841,6 +1051,51 @@ impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
             failed: sparse.failed,
         };
         (pass, sparse.deep)
+    }
+}
+
+/// The blocks of one stretch of the layer through [`ContactModel::block`], compiled by
+/// [`pulp`] for the widest instruction set of the machine (AVX2 on x86-64 where present) so
+/// that the lanes run side by side. The same operations in any instruction set (Rust neither
+/// fuses multiply-adds nor reorders), so the same bits.
+struct Stretch<'a, L, M> {
+    model: &'a ContactModel<L>,
+    law: &'a M,
+    frame: &'a Frame,
+    /// Index of the stretch's first block.
+    first: usize,
+    blocks: &'a mut [CacheBlock],
+    depth: &'a mut [f64],
+    pressure: &'a mut [f64],
+}
+
+impl<L: PressureLaw, M: PressureLaw> pulp::WithSimd for Stretch<'_, L, M> {
+    type Output = Sparse;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Sparse {
+        let mut part = Sparse::default();
+        for (j, (memory, (depth, pressure))) in self
+            .blocks
+            .iter_mut()
+            .zip(
+                self.depth
+                    .chunks_mut(LANES)
+                    .zip(self.pressure.chunks_mut(LANES)),
+            )
+            .enumerate()
+        {
+            self.model.block(
+                self.law,
+                self.first + j,
+                self.frame,
+                memory,
+                &mut part,
+                depth,
+                pressure,
+            );
+        }
+        part
     }
 }
 
@@ -904,6 +1159,60 @@ impl Accumulator {
             area: self.area,
             peak_pressure: self.peak,
             active_elements: self.count,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro_geometry::primitives::plane_patch;
+    use arthro_geometry::{JointCoordinates, PlanePatch};
+    use nalgebra::Point3;
+
+    #[test]
+    fn lanes_transform_as_nalgebra_to_the_bit() {
+        // The reference is nalgebra's own `rot_t * (c - origin)` and `rot_t * n`, as the
+        // element-by-element pass computed them: at scattered poses, every lane of every block
+        // of a tilted layer must give the same bits.
+        let mesh = plane_patch(
+            &PlanePatch {
+                centre: Point3::new(1.3, -0.7, 2.1),
+                normal: Vector3::new(0.2, -0.3, 1.0).normalize(),
+                half_extents: [7.0, 5.0],
+            },
+            0.7,
+        )
+        .unwrap();
+        let layer = InsertLayer::new(&mesh, crate::Thickness::Uniform(6.0)).unwrap();
+        let blocks = layer_blocks(&layer);
+        assert_eq!(blocks.len(), layer.len().div_ceil(LANES));
+        for k in 0..40 {
+            let t = k as f64;
+            let pose = JointCoordinates::from_degrees_mm(
+                40.0 * (0.37 * t).sin(),
+                7.0 * (0.23 * t).cos(),
+                11.0 * (0.13 * t).sin(),
+                3.0 * (0.31 * t).cos(),
+                -4.0 * (0.19 * t).sin(),
+                -0.2 + (0.29 * t).cos(),
+            )
+            .to_pose();
+            let rot_t = pose.rotation.to_rotation_matrix().matrix().transpose();
+            let origin = pose.translation.vector;
+            let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|q| rot_t[(r, q)]));
+            for (b, block) in blocks.iter().enumerate() {
+                let (c, n) = block.in_femoral_frame(&m, &origin);
+                for l in 0..LANES.min(layer.len() - b * LANES) {
+                    let i = b * LANES + l;
+                    let rc = rot_t * (layer.centroid(i) - origin);
+                    let rn = rot_t * layer.normal(i);
+                    for q in 0..3 {
+                        assert_eq!(c[q][l].to_bits(), rc[q].to_bits(), "pose {k} element {i}");
+                        assert_eq!(n[q][l].to_bits(), rn[q].to_bits(), "pose {k} element {i}");
+                    }
+                }
+            }
         }
     }
 }

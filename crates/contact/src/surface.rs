@@ -279,6 +279,81 @@ impl FemoralSurface {
         }
     }
 
+    /// The first step of [`Self::walk`] for `N` rays side by side: for each lane `l` with
+    /// `active[l]`, whether parry's ray-triangle test on triangle `start[l]` (a valid triangle
+    /// index) accepts the ray `origin + s dir` (femoral frame, `dir` unit; coordinates by
+    /// axis) with `toi <= max_toi`, and if so the time of impact and whether parry reports the
+    /// reversed normal. The same operations as [`Self::step`] in the same order on the same
+    /// values (glam's `dot` is `(x x' + y y') + z z'`, its `cross` the usual one), so a lane's
+    /// hit is the hit `walk` returns from `start[l]` bit for bit; a lane without one says
+    /// nothing (the walk may still go on to another triangle).
+    #[inline(always)]
+    pub(crate) fn first_steps<const N: usize>(
+        &self,
+        origin: &[[f64; N]; 3],
+        dir: &[[f64; N]; 3],
+        max_toi: f64,
+        start: &[u32; N],
+        active: &[bool; N],
+    ) -> ([bool; N], [f64; N], [bool; N]) {
+        // The facets, gathered by coordinate (lane l's from triangle 0 when inactive).
+        let mut fa = [[0.0; N]; 3];
+        let mut fab = [[0.0; N]; 3];
+        let mut fac = [[0.0; N]; 3];
+        let mut fnn = [[0.0; N]; 3];
+        for l in 0..N {
+            let f = &self.facets[if active[l] { start[l] as usize } else { 0 }];
+            for (k, (a, (ab, (ac, n)))) in [
+                (f.a.x, (f.ab.x, (f.ac.x, f.n.x))),
+                (f.a.y, (f.ab.y, (f.ac.y, f.n.y))),
+                (f.a.z, (f.ab.z, (f.ac.z, f.n.z))),
+            ]
+            .into_iter()
+            .enumerate()
+            {
+                fa[k][l] = a;
+                fab[k][l] = ab;
+                fac[k][l] = ac;
+                fnn[k][l] = n;
+            }
+        }
+        let mut hit = [false; N];
+        let mut toi = [0.0; N];
+        let mut reversed = [false; N];
+        for l in 0..N {
+            let (o, r) = (
+                [origin[0][l], origin[1][l], origin[2][l]],
+                [dir[0][l], dir[1][l], dir[2][l]],
+            );
+            let n = [fnn[0][l], fnn[1][l], fnn[2][l]];
+            let d = n[0] * r[0] + n[1] * r[1] + n[2] * r[2];
+            let ap = [o[0] - fa[0][l], o[1] - fa[1][l], o[2] - fa[2][l]];
+            let t_plane = ap[0] * n[0] + ap[1] * n[1] + ap[2] * n[2];
+            let e = [
+                -(r[1] * ap[2] - ap[1] * r[2]),
+                -(r[2] * ap[0] - ap[2] * r[0]),
+                -(r[0] * ap[1] - ap[0] * r[1]),
+            ];
+            let ace = fac[0][l] * e[0] + fac[1][l] * e[1] + fac[2][l] * e[2];
+            let abe = fab[0][l] * e[0] + fab[1][l] * e[1] + fab[2][l] * e[2];
+            let dd = d.abs();
+            let behind = ((t_plane < 0.0) & (d < 0.0)) | ((t_plane > 0.0) & (d > 0.0));
+            let below = t_plane < 0.0;
+            let (v, w) = if below { (-ace, abe) } else { (ace, -abe) };
+            let inside = !((v < 0.0) | (v > dd) | (w < 0.0) | (v + w > dd));
+            let invd = 1.0 / dd;
+            let t = if below {
+                -t_plane * invd
+            } else {
+                t_plane * invd
+            };
+            hit[l] = active[l] & (d != 0.0) & !behind & inside & (t <= max_toi);
+            toi[l] = t;
+            reversed[l] = below;
+        }
+        (hit, toi, reversed)
+    }
+
     /// The hit of the ray (`0 <= toi <= max_toi`) on the triangle found by walking from
     /// `start` across triangle edges, at most `MAX_WALK` steps; `None` when the walk leaves the
     /// mesh, meets a triangle edge-on or behind the ray, runs out of steps, or ends on a
@@ -679,6 +754,73 @@ mod tests {
             clear > 50 && cleared == clear,
             "{cleared} of {clear} clear segments seen"
         );
+    }
+
+    #[test]
+    fn first_steps_are_the_walks_first_steps_to_the_bit() {
+        // The reference is the walk's own scalar step (parry's ray-triangle test, itself
+        // checked against parry above): on a cap wound either way, rays tilted up to about 30
+        // deg, eight to a block, most started from the triangle the BVH finds, some from a
+        // neighbour of it or from triangle 0, some lanes inactive, with long and short
+        // segments. A lane reports a
+        // hit exactly where the step hits within the segment, with the same bits.
+        for facing in [Facing::Outward, Facing::Inward] {
+            let cap = SphereCap {
+                centre: Point3::new(0.0, 0.0, 20.0),
+                radius: 20.0,
+                pole: -Vector3::z(),
+                size: CapSize::PlanarRadius(8.0),
+            };
+            let s = FemoralSurface::new(&sphere_cap(&cap, 0.5, facing).unwrap()).unwrap();
+            let (mut hits, mut misses) = (0, 0);
+            for block in 0..100 {
+                let mut origin = [[0.0; 8]; 3];
+                let mut dir = [[0.0; 8]; 3];
+                let mut start = [0u32; 8];
+                let mut active = [false; 8];
+                for l in 0..8 {
+                    let k = (block * 8 + l) as f64;
+                    let o = Vector3::new(7.0 * (0.37 * k).sin(), 7.0 * (0.23 * k).cos(), -2.0);
+                    let d = Vector3::new(0.5 * (0.11 * k).sin(), 0.4, 1.0).normalize();
+                    let ray = Ray::new(g(&o), g(&d));
+                    let reference = s.bvh_cast(&ray, 10.0).map_or(0, |h| h.triangle);
+                    start[l] = match (block + l) % 6 {
+                        0..4 => reference,
+                        4 => s.neighbours(reference)[l % s.neighbours(reference).len()],
+                        _ => 0,
+                    };
+                    active[l] = (block + 2 * l) % 7 != 0;
+                    for q in 0..3 {
+                        origin[q][l] = o[q];
+                        dir[q][l] = d[q];
+                    }
+                }
+                let max_toi = if block % 4 == 3 { 1.5 } else { 6.0 };
+                let (hit, toi, reversed) = s.first_steps(&origin, &dir, max_toi, &start, &active);
+                for l in 0..8 {
+                    let ray = Ray::new(
+                        GVec::new(origin[0][l], origin[1][l], origin[2][l]),
+                        GVec::new(dir[0][l], dir[1][l], dir[2][l]),
+                    );
+                    match s.step(start[l], &ray) {
+                        Step::Hit {
+                            toi: t,
+                            reversed: r,
+                        } if active[l] && t <= max_toi => {
+                            assert!(hit[l], "block {block} lane {l}: the step hits");
+                            assert_eq!(toi[l].to_bits(), t.to_bits(), "block {block} lane {l}");
+                            assert_eq!(reversed[l], r, "block {block} lane {l}");
+                            hits += 1;
+                        }
+                        _ => {
+                            assert!(!hit[l], "block {block} lane {l}: no hit expected");
+                            misses += 1;
+                        }
+                    }
+                }
+            }
+            assert!(hits > 150 && misses > 150, "{hits} hits, {misses} misses");
+        }
     }
 
     #[test]
