@@ -35,6 +35,13 @@ use crate::law::{LawPoint, LawVisitor, PressureLaw};
 use crate::layer::InsertLayer;
 use crate::surface::{FemoralSurface, NO_TRIANGLE, SurfaceHit};
 
+/// How little a near miss's search segment must have moved since its last distance query
+/// (mm) to be given an exact segment certificate ([`ContactCache`]).
+const AT_REST_MM: f64 = 1e-5;
+/// The smallest exact segment clearance that makes a certificate (mm): well above the
+/// rounding of a ray-triangle test and of the distance query.
+const MIN_EXACT_CLEARANCE_MM: f64 = 1e-6;
+
 /// Largest search window (mm): half a metre, beyond the size of any knee component.
 pub const MAX_WINDOW_MM: f64 = 500.0;
 
@@ -80,6 +87,11 @@ impl Default for ContactOptions {
 ///   `|c - a| + w |n - n_a| < D_s`. Both are exact, not heuristics. A new bound (and
 ///   certificate) is made only after the element has moved w / 2 from the last one's anchor:
 ///   near `D = w` new bounds would give no or short-lived certificates.
+/// - A near miss the grid cannot certify (its segment passes within about a node spacing of
+///   the surface) and whose segment has moved less than 1e-5 mm since that query (at rest:
+///   repeated evaluations of one pose, the last iterations of a solve) gets, once per query,
+///   a segment certificate from the segment's exact distance `D_e` to the surface (parry's
+///   segment-mesh distance), with margin `D_e / 2`.
 ///
 /// A fresh cache (or [`ContactCache::clear`]) gives the same contact as a warm one wherever the
 /// femoral surface crosses each element's search segment once (true of articular surfaces within
@@ -108,6 +120,9 @@ pub(crate) struct CacheEntry {
     pub hint: u32,
     /// Whether `anchor` and `margin` come from a distance query (else the entry is empty).
     pub queried: bool,
+    /// Whether the element was given an exact segment certificate since its last distance
+    /// query (at most one per query).
+    pub exact: bool,
     /// Whether the certificate is for the search segment (`margin` its clearance, made along
     /// `seg_dir`) rather than for the ball of radius `w` about the centroid (`margin` is then
     /// `D - w`).
@@ -124,6 +139,7 @@ impl CacheEntry {
     const EMPTY: Self = Self {
         hint: NO_TRIANGLE,
         queried: false,
+        exact: false,
         segment: false,
         margin: 0.0,
         anchor: Vector3::new(0.0, 0.0, 0.0),
@@ -140,6 +156,7 @@ pub(crate) const LANES: usize = 8;
 pub(crate) struct CacheBlock {
     hint: [u32; LANES],
     queried: [bool; LANES],
+    exact: [bool; LANES],
     segment: [bool; LANES],
     margin: [f64; LANES],
     /// `anchor` by coordinate.
@@ -152,6 +169,7 @@ impl CacheBlock {
     const EMPTY: Self = Self {
         hint: [NO_TRIANGLE; LANES],
         queried: [false; LANES],
+        exact: [false; LANES],
         segment: [false; LANES],
         margin: [0.0; LANES],
         anchor: [[0.0; LANES]; 3],
@@ -164,6 +182,7 @@ impl CacheBlock {
         CacheEntry {
             hint: self.hint[l],
             queried: self.queried[l],
+            exact: self.exact[l],
             segment: self.segment[l],
             margin: self.margin[l],
             anchor: Vector3::new(self.anchor[0][l], self.anchor[1][l], self.anchor[2][l]),
@@ -176,6 +195,7 @@ impl CacheBlock {
     fn set(&mut self, l: usize, e: &CacheEntry) {
         self.hint[l] = e.hint;
         self.queried[l] = e.queried;
+        self.exact[l] = e.exact;
         self.segment[l] = e.segment;
         self.margin[l] = e.margin;
         for k in 0..3 {
@@ -896,11 +916,27 @@ impl<L: PressureLaw> ContactModel<L> {
                 *memory = CacheEntry {
                     hint: NO_TRIANGLE,
                     queried: true,
+                    exact: false,
                     segment,
                     margin,
                     anchor: c,
                     seg_dir: n,
                 };
+            } else if !memory.exact
+                && (c - memory.anchor).norm() + w * (n - memory.seg_dir).norm() < AT_REST_MM
+            {
+                // A near miss at rest (its segment within AT_REST_MM of where it was at the
+                // last distance query, whose bound could not certify it): once per query, the
+                // segment's exact distance to the surface, half of which is its certificate.
+                // Made only at rest, where it outlives the evaluation.
+                memory.exact = true;
+                let d = self.surface.segment_distance(&c, &n, w);
+                if d > MIN_EXACT_CLEARANCE_MM {
+                    memory.segment = true;
+                    memory.margin = 0.5 * d;
+                    memory.anchor = c;
+                    memory.seg_dir = n;
+                }
             }
             return;
         };
@@ -1214,5 +1250,65 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn exact_certificates_at_rest_match_a_cold_cache() {
+        // A cap (R 25 mm, rim radius 8 mm) on a flat layer reaching 4 mm beyond its rim: the
+        // elements just beyond the rim are near misses the grid cannot certify. The cap rests
+        // for three evaluations at each pose (so those elements get exact certificates), then
+        // slides 0.02 mm toward them, 60 times, until the rim has crossed some. The reference is
+        // a cold cache at every evaluation: depths and wrench bit for bit.
+        use arthro_geometry::primitives::sphere_cap;
+        use arthro_geometry::{CapSize, Facing, SphereCap};
+        let insert = plane_patch(
+            &PlanePatch {
+                centre: Point3::origin(),
+                normal: Vector3::z(),
+                half_extents: [12.0, 12.0],
+            },
+            0.5,
+        )
+        .unwrap();
+        let cap = SphereCap {
+            centre: Point3::new(0.0, 0.0, 25.0),
+            radius: 25.0,
+            pole: -Vector3::z(),
+            size: CapSize::PlanarRadius(8.0),
+        };
+        let model = ContactModel::new(
+            InsertLayer::new(&insert, crate::Thickness::Uniform(6.0)).unwrap(),
+            FemoralSurface::new(&sphere_cap(&cap, 0.25, Facing::Outward).unwrap()).unwrap(),
+            crate::LinearLaw::new(463.0, 0.46).unwrap(),
+        );
+        let mut warm = model.new_cache();
+        let (mut certified, mut seen) = (0, Vec::new());
+        for k in 0..60 {
+            let q = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.02 * k as f64, 0.0, -0.2)
+                .to_pose();
+            for _ in 0..3 {
+                let a = model.evaluate(&q, &mut warm).unwrap();
+                let b = model.evaluate(&q, &mut model.new_cache()).unwrap();
+                assert_eq!(a.depth, b.depth, "pose {k}: depths");
+                assert_eq!(a.wrench, b.wrench, "pose {k}");
+            }
+            certified += warm
+                .blocks
+                .iter()
+                .flat_map(|b| {
+                    (0..LANES).map(move |l| b.exact[l] && b.segment[l] && b.margin[l] > 0.0)
+                })
+                .filter(|&x| x)
+                .count();
+            let r = model.evaluate(&q, &mut model.new_cache()).unwrap();
+            seen.push(r.depth.iter().filter(|d| d.is_finite()).count());
+        }
+        // Exact certificates were made (and held while at rest), and the rim reached new
+        // elements on its side and left others.
+        assert!(
+            certified > 1000,
+            "{certified} exact certificates over the poses"
+        );
+        assert_ne!(seen.first(), seen.last());
     }
 }

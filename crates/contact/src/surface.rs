@@ -6,7 +6,7 @@ use std::sync::OnceLock;
 use nalgebra::{Point3, Vector3};
 use parry3d_f64::math::Vector as GVec;
 use parry3d_f64::query::{PointQuery, PointQueryWithLocation, Ray};
-use parry3d_f64::shape::TriMesh as ParryMesh;
+use parry3d_f64::shape::{Segment, TriMesh as ParryMesh};
 
 use crate::ContactError;
 use crate::bvh::{Bvh4, Item};
@@ -443,6 +443,20 @@ impl FemoralSurface {
             }
         }
         clearance
+    }
+
+    /// The distance (mm) from the segment `centre + s dir`, `|s| <= half` (femoral frame,
+    /// `dir` unit), to the surface: parry's segment-mesh distance (0 where they meet).
+    pub(crate) fn segment_distance(
+        &self,
+        centre: &Vector3<f64>,
+        dir: &Vector3<f64>,
+        half: f64,
+    ) -> f64 {
+        let segment = Segment::new(g(&(centre - dir * half)), g(&(centre + dir * half)));
+        let identity = parry3d_f64::math::Pose::IDENTITY;
+        parry3d_f64::query::distance(&identity, &segment, &identity, &self.mesh)
+            .map_or(0.0, |d| d.distance)
     }
 
     /// The depth (mm) at which the line `point - s dir`, `s > window`, first meets the surface
