@@ -149,7 +149,7 @@ impl CacheEntry {
 
 /// Elements per block of the pass: the lanes whose transform and culling tests run side by side
 /// (vectorised), structure of arrays.
-pub(crate) const LANES: usize = 8;
+pub(crate) const LANES: usize = 4;
 
 /// The memories ([`CacheEntry`]) of [`LANES`] consecutive elements, structure of arrays.
 #[derive(Debug, Clone, Copy, PartialEq)]
