@@ -33,7 +33,14 @@ use crate::derivative::VelocityBasis;
 use crate::friction::Friction;
 use crate::law::{LawPoint, LawVisitor, PressureLaw};
 use crate::layer::InsertLayer;
-use crate::surface::{FemoralSurface, NO_TRIANGLE};
+use crate::surface::{FemoralSurface, NO_TRIANGLE, SurfaceHit};
+
+/// How little a near miss's search segment must have moved since its last distance query
+/// (mm) to be given an exact segment certificate ([`ContactCache`]).
+const AT_REST_MM: f64 = 1e-5;
+/// The smallest exact segment clearance that makes a certificate (mm): well above the
+/// rounding of a ray-triangle test and of the distance query.
+const MIN_EXACT_CLEARANCE_MM: f64 = 1e-6;
 
 /// Largest search window (mm): half a metre, beyond the size of any knee component.
 pub const MAX_WINDOW_MM: f64 = 500.0;
@@ -80,6 +87,11 @@ impl Default for ContactOptions {
 ///   `|c - a| + w |n - n_a| < D_s`. Both are exact, not heuristics. A new bound (and
 ///   certificate) is made only after the element has moved w / 2 from the last one's anchor:
 ///   near `D = w` new bounds would give no or short-lived certificates.
+/// - A near miss the grid cannot certify (its segment passes within about a node spacing of
+///   the surface) and whose segment has moved less than 1e-5 mm since that query (at rest:
+///   repeated evaluations of one pose, the last iterations of a solve) gets, once per query,
+///   a segment certificate from the segment's exact distance `D_e` to the surface (parry's
+///   segment-mesh distance), with margin `D_e / 2`.
 ///
 /// A fresh cache (or [`ContactCache::clear`]) gives the same contact as a warm one wherever the
 /// femoral surface crosses each element's search segment once (true of articular surfaces within
@@ -91,7 +103,11 @@ impl Default for ContactOptions {
 /// of the trial, not a speed-up, and [`ContactCache::clear`] keeps it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ContactCache {
-    pub(crate) entries: Vec<CacheEntry>,
+    /// The elements' memories, [`LANES`] to a block (element `i` in lane `i % LANES` of block
+    /// `i / LANES`; the lanes past the last element stay empty).
+    pub(crate) blocks: Vec<CacheBlock>,
+    /// Number of elements.
+    elements: usize,
     /// The friction state: per element, the femoral material point (femoral frame, mm) from
     /// which its slip is measured ([`crate::friction`]); `None` before any reference.
     pub(crate) friction_anchors: Option<Vec<Vector3<f64>>>,
@@ -104,6 +120,9 @@ pub(crate) struct CacheEntry {
     pub hint: u32,
     /// Whether `anchor` and `margin` come from a distance query (else the entry is empty).
     pub queried: bool,
+    /// Whether the element was given an exact segment certificate since its last distance
+    /// query (at most one per query).
+    pub exact: bool,
     /// Whether the certificate is for the search segment (`margin` its clearance, made along
     /// `seg_dir`) rather than for the ball of radius `w` about the centroid (`margin` is then
     /// `D - w`).
@@ -120,6 +139,7 @@ impl CacheEntry {
     const EMPTY: Self = Self {
         hint: NO_TRIANGLE,
         queried: false,
+        exact: false,
         segment: false,
         margin: 0.0,
         anchor: Vector3::new(0.0, 0.0, 0.0),
@@ -127,23 +147,136 @@ impl CacheEntry {
     };
 }
 
+/// Elements per block of the pass: the lanes whose transform and culling tests run side by side
+/// (vectorised), structure of arrays.
+pub(crate) const LANES: usize = 4;
+
+/// The memories ([`CacheEntry`]) of [`LANES`] consecutive elements, structure of arrays.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct CacheBlock {
+    hint: [u32; LANES],
+    queried: [bool; LANES],
+    exact: [bool; LANES],
+    segment: [bool; LANES],
+    margin: [f64; LANES],
+    /// `anchor` by coordinate.
+    anchor: [[f64; LANES]; 3],
+    /// `seg_dir` by coordinate.
+    seg_dir: [[f64; LANES]; 3],
+}
+
+impl CacheBlock {
+    const EMPTY: Self = Self {
+        hint: [NO_TRIANGLE; LANES],
+        queried: [false; LANES],
+        exact: [false; LANES],
+        segment: [false; LANES],
+        margin: [0.0; LANES],
+        anchor: [[0.0; LANES]; 3],
+        seg_dir: [[0.0; LANES]; 3],
+    };
+
+    /// Lane `l`'s memory.
+    #[inline(always)]
+    fn get(&self, l: usize) -> CacheEntry {
+        CacheEntry {
+            hint: self.hint[l],
+            queried: self.queried[l],
+            exact: self.exact[l],
+            segment: self.segment[l],
+            margin: self.margin[l],
+            anchor: Vector3::new(self.anchor[0][l], self.anchor[1][l], self.anchor[2][l]),
+            seg_dir: Vector3::new(self.seg_dir[0][l], self.seg_dir[1][l], self.seg_dir[2][l]),
+        }
+    }
+
+    /// Stores lane `l`'s memory.
+    #[inline(always)]
+    fn set(&mut self, l: usize, e: &CacheEntry) {
+        self.hint[l] = e.hint;
+        self.queried[l] = e.queried;
+        self.exact[l] = e.exact;
+        self.segment[l] = e.segment;
+        self.margin[l] = e.margin;
+        for k in 0..3 {
+            self.anchor[k][l] = e.anchor[k];
+            self.seg_dir[k][l] = e.seg_dir[k];
+        }
+    }
+}
+
+/// The layer's centroids and normals (tibial frame) of [`LANES`] consecutive elements, by
+/// coordinate (the lanes past the last element hold zeros and are never read back).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct LayerBlock {
+    c: [[f64; LANES]; 3],
+    n: [[f64; LANES]; 3],
+}
+
+impl LayerBlock {
+    /// The centroids and normals in the femoral frame, `m (c - o)` and `m n` by coordinate,
+    /// for `m` the rotation from the tibial to the femoral frame (rows) and `o` the femoral
+    /// origin in the tibial frame: as nalgebra's `m * (c - o)` and `m * n` compute them,
+    /// `(m_r0 x + m_r1 y) + m_r2 z` for row `r`, so the same bits.
+    #[inline(always)]
+    fn in_femoral_frame(
+        &self,
+        m: &[[f64; 3]; 3],
+        o: &Vector3<f64>,
+    ) -> ([[f64; LANES]; 3], [[f64; LANES]; 3]) {
+        let mut c = [[0.0; LANES]; 3];
+        let mut n = [[0.0; LANES]; 3];
+        for l in 0..LANES {
+            let x = [self.c[0][l] - o.x, self.c[1][l] - o.y, self.c[2][l] - o.z];
+            let v = [self.n[0][l], self.n[1][l], self.n[2][l]];
+            for r in 0..3 {
+                c[r][l] = m[r][0] * x[0] + m[r][1] * x[1] + m[r][2] * x[2];
+                n[r][l] = m[r][0] * v[0] + m[r][1] * v[1] + m[r][2] * v[2];
+            }
+        }
+        (c, n)
+    }
+}
+
+/// The layer's centroids and normals in blocks of [`LANES`].
+fn layer_blocks(layer: &InsertLayer) -> Vec<LayerBlock> {
+    let n = layer.len();
+    (0..n.div_ceil(LANES))
+        .map(|b| {
+            let mut block = LayerBlock {
+                c: [[0.0; LANES]; 3],
+                n: [[0.0; LANES]; 3],
+            };
+            for l in 0..LANES.min(n - b * LANES) {
+                let i = b * LANES + l;
+                for k in 0..3 {
+                    block.c[k][l] = layer.centroids[i][k];
+                    block.n[k][l] = layer.normals[i][k];
+                }
+            }
+            block
+        })
+        .collect()
+}
+
 impl ContactCache {
     /// An empty cache for a layer of `elements` elements.
     pub fn new(elements: usize) -> Self {
         Self {
-            entries: vec![CacheEntry::EMPTY; elements],
+            blocks: vec![CacheBlock::EMPTY; elements.div_ceil(LANES)],
+            elements,
             friction_anchors: None,
         }
     }
 
     /// Number of elements the cache was built for.
     pub fn len(&self) -> usize {
-        self.entries.len()
+        self.elements
     }
 
     /// Whether the cache has no elements.
     pub fn is_empty(&self) -> bool {
-        self.entries.is_empty()
+        self.elements == 0
     }
 
     /// Whether the cache holds a friction state (set by [`ContactModel::reset_friction`] or
@@ -160,7 +293,7 @@ impl ContactCache {
     /// Forgets the search memory (the friction state is kept: it is the trial's state, not a
     /// speed-up; [`ContactCache::clear_friction`] forgets it).
     pub fn clear(&mut self) {
-        self.entries.iter_mut().for_each(|e| *e = CacheEntry::EMPTY);
+        self.blocks.iter_mut().for_each(|b| *b = CacheBlock::EMPTY);
     }
 }
 
@@ -308,6 +441,8 @@ impl Sparse {
 #[derive(Debug, Clone)]
 pub struct ContactModel<L> {
     layer: InsertLayer,
+    /// The layer's centroids and normals by blocks of lanes, for the element pass.
+    blocks: Vec<LayerBlock>,
     surface: FemoralSurface,
     law: L,
     options: ContactOptions,
@@ -329,6 +464,7 @@ impl<L: PressureLaw> ContactModel<L> {
     /// A model with the default [`ContactOptions`].
     pub fn new(layer: InsertLayer, surface: FemoralSurface, law: L) -> Self {
         Self {
+            blocks: layer_blocks(&layer),
             layer,
             surface,
             law,
@@ -594,7 +730,7 @@ impl<L: PressureLaw> ContactModel<L> {
         let (pass, deep) = self.law.visit_concrete(ElementLoop {
             model: self,
             frame: &frame,
-            entries: &mut cache.entries,
+            blocks: &mut cache.blocks,
         });
         let deep = deep
             .iter()
@@ -616,44 +752,135 @@ impl<L: PressureLaw> ContactModel<L> {
         Ok(pass)
     }
 
-    /// One element: cull, cast, law (`law` is the model's, or the concrete law it holds). Writes
-    /// the element's depth and pressure where they differ from those of an element with no
-    /// surface in reach (`-inf`, 0), and records it in `out` if it is in contact, its law
-    /// failed or it lies deeper in the femur than the window.
+    /// The elements of block `b` (`depth` and `pressure` its elements' slots): first, side by
+    /// side in lanes, each element's centroid and normal in the femoral frame and the tests
+    /// that skip it (outside the femur's box grown by the window; a clearance certificate that
+    /// holds), then [`Self::element`] for each element they do not skip. The lanes compute
+    /// what the element-by-element code computed, with the same operations in the same order
+    /// (nalgebra's `Matrix3 * Vector3` is `(m0 x + m1 y) + m2 z` by row, its `norm_squared`
+    /// `(x x + y y) + z z`), so the same bits and the same decisions.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn block<M: PressureLaw>(
+        &self,
+        law: &M,
+        b: usize,
+        f: &Frame,
+        memory: &mut CacheBlock,
+        out: &mut Sparse,
+        depth: &mut [f64],
+        pressure: &mut [f64],
+    ) {
+        let geo = &self.blocks[b];
+        let w = f.window;
+        let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|k| f.rot_t[(r, k)]));
+        let (o, lo, hi) = (f.origin, f.lo, f.hi);
+        let ww = w * w;
+        let (c, n) = geo.in_femoral_frame(&m, &o);
+        let mut skip = [false; LANES];
+        for l in 0..LANES {
+            // The search segment stays within w of the centroid in every coordinate: an
+            // element whose centroid is farther than w outside the femur's box cannot touch it.
+            let outside = (c[0][l] < lo[0])
+                | (c[0][l] > hi[0])
+                | (c[1][l] < lo[1])
+                | (c[1][l] > hi[1])
+                | (c[2][l] < lo[2])
+                | (c[2][l] > hi[2]);
+            // The clearance certificates (see ContactCache).
+            let d = [
+                c[0][l] - memory.anchor[0][l],
+                c[1][l] - memory.anchor[1][l],
+                c[2][l] - memory.anchor[2][l],
+            ];
+            let e = [
+                n[0][l] - memory.seg_dir[0][l],
+                n[1][l] - memory.seg_dir[1][l],
+                n[2][l] - memory.seg_dir[2][l],
+            ];
+            let dc = d[0] * d[0] + d[1] * d[1] + d[2] * d[2];
+            let margin = memory.margin[l];
+            let certified = (margin > 0.0) & (dc < margin * margin);
+            // A segment certificate: no point of the segment has moved as far as its
+            // clearance. Each part below half the margin suffices, and needs no root.
+            let dn = ww * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2]);
+            let half = 0.25 * margin * margin;
+            let segment_clear = ((dc < half) & (dn < half)) | (dc.sqrt() + dn.sqrt() < margin);
+            skip[l] = outside | (certified & (!memory.segment[l] | segment_clear));
+        }
+        // The elements with a hint from the last evaluation: the first step of their walk side
+        // by side ([`FemoralSurface::first_steps`]); where it hits, that is the cast's hit.
+        let triangles = self.surface.len();
+        let walk: [bool; LANES] = std::array::from_fn(|l| {
+            !skip[l] && memory.hint[l] != NO_TRIANGLE && (memory.hint[l] as usize) < triangles
+        });
+        let (hit, toi, reversed) = if walk.iter().any(|&x| x) {
+            let mut origin = [[0.0; LANES]; 3];
+            for k in 0..3 {
+                for l in 0..LANES {
+                    origin[k][l] = c[k][l] - n[k][l] * w;
+                }
+            }
+            self.surface
+                .first_steps(&origin, &n, 2.0 * w, &memory.hint, &walk)
+        } else {
+            ([false; LANES], [0.0; LANES], [false; LANES])
+        };
+        for l in 0..depth.len() {
+            if skip[l] {
+                continue;
+            }
+            if hit[l] {
+                memory.margin[l] = 0.0;
+                let hit = SurfaceHit {
+                    toi: toi[l],
+                    triangle: memory.hint[l],
+                    reversed: reversed[l],
+                };
+                self.on_hit(
+                    law,
+                    b * LANES + l,
+                    &hit,
+                    f,
+                    out,
+                    (&mut depth[l], &mut pressure[l]),
+                );
+                continue;
+            }
+            let mut entry = memory.get(l);
+            self.element(
+                law,
+                b * LANES + l,
+                &Vector3::new(c[0][l], c[1][l], c[2][l]),
+                &Vector3::new(n[0][l], n[1][l], n[2][l]),
+                f,
+                &mut entry,
+                out,
+                (&mut depth[l], &mut pressure[l]),
+            );
+            memory.set(l, &entry);
+        }
+    }
+
+    /// One element that no culling test skipped ([`Self::block`]; `c` and `n` its centroid
+    /// and normal in the femoral frame): cast, certificate, law (`law` is the model's, or the
+    /// concrete law it holds). Writes the element's depth and pressure where they differ from
+    /// those of an element with no surface in reach (`-inf`, 0), and records it in `out` if it
+    /// is in contact, its law failed or it lies deeper in the femur than the window.
+    #[allow(clippy::too_many_arguments)]
     #[inline]
     fn element<M: PressureLaw>(
         &self,
         law: &M,
         i: usize,
+        c: &Vector3<f64>,
+        n: &Vector3<f64>,
         f: &Frame,
         memory: &mut CacheEntry,
         out: &mut Sparse,
         (depth_out, pressure_out): (&mut f64, &mut f64),
     ) {
-        let w = f.window;
-        let c = f.rot_t * (self.layer.centroids[i] - f.origin);
-        // The search segment stays within w of the centroid in every coordinate: an element
-        // whose centroid is farther than w outside the femur's box cannot touch it.
-        if (0..3).any(|k| c[k] < f.lo[k] || c[k] > f.hi[k]) {
-            return;
-        }
-        // The clearance certificates (see ContactCache).
-        let certified = memory.margin > 0.0
-            && (c - memory.anchor).norm_squared() < memory.margin * memory.margin;
-        if certified && !memory.segment {
-            return;
-        }
-        let n = f.rot_t * self.layer.normals[i];
-        // A segment certificate: no point of the segment has moved as far as its clearance.
-        if certified && {
-            // Each part below half the margin suffices, and needs no root.
-            let dc = (c - memory.anchor).norm_squared();
-            let dn = w * w * (n - memory.seg_dir).norm_squared();
-            let half = 0.25 * memory.margin * memory.margin;
-            (dc < half && dn < half) || dc.sqrt() + dn.sqrt() < memory.margin
-        } {
-            return;
-        }
+        let (c, n, w) = (*c, *n, f.window);
         let Some(hit) = self.surface.cast(&(c - n * w), &n, 2.0 * w, memory.hint) else {
             // No surface on the segment: certify how far the surface is, up to 4 w (margin
             // D - w, none for a near miss with D <= w). An element that missed before and has
@@ -689,17 +916,48 @@ impl<L: PressureLaw> ContactModel<L> {
                 *memory = CacheEntry {
                     hint: NO_TRIANGLE,
                     queried: true,
+                    exact: false,
                     segment,
                     margin,
                     anchor: c,
                     seg_dir: n,
                 };
+            } else if !memory.exact
+                && (c - memory.anchor).norm() + w * (n - memory.seg_dir).norm() < AT_REST_MM
+            {
+                // A near miss at rest (its segment within AT_REST_MM of where it was at the
+                // last distance query, whose bound could not certify it): once per query, the
+                // segment's exact distance to the surface, half of which is its certificate.
+                // Made only at rest, where it outlives the evaluation.
+                memory.exact = true;
+                let d = self.surface.segment_distance(&c, &n, w);
+                if d > MIN_EXACT_CLEARANCE_MM {
+                    memory.segment = true;
+                    memory.margin = 0.5 * d;
+                    memory.anchor = c;
+                    memory.seg_dir = n;
+                }
             }
             return;
         };
         memory.hint = hit.triangle;
         memory.margin = 0.0;
-        let depth = w - hit.toi;
+        self.on_hit(law, i, &hit, f, out, (depth_out, pressure_out));
+    }
+
+    /// What an element whose ray hit the femoral surface (`hit`) records: its depth, and in
+    /// contact its pressure and state ([`Self::element`]).
+    #[inline(always)]
+    fn on_hit<M: PressureLaw>(
+        &self,
+        law: &M,
+        i: usize,
+        hit: &SurfaceHit,
+        f: &Frame,
+        out: &mut Sparse,
+        (depth_out, pressure_out): (&mut f64, &mut f64),
+    ) {
+        let depth = f.window - hit.toi;
         *depth_out = depth;
         if depth <= 0.0 {
             // A gap: its hit normal serves nothing (only elements in contact keep theirs).
@@ -713,7 +971,7 @@ impl<L: PressureLaw> ContactModel<L> {
                         element: i,
                         depth,
                         law,
-                        hit_normal: f.rot * self.surface.hit_normal(&hit),
+                        hit_normal: f.rot * self.surface.hit_normal(hit),
                     });
                 }
             }
@@ -776,63 +1034,51 @@ impl<L: PressureLaw> ContactModel<L> {
 struct ElementLoop<'a, L> {
     model: &'a ContactModel<L>,
     frame: &'a Frame,
-    entries: &'a mut [CacheEntry],
+    blocks: &'a mut [CacheBlock],
 }
 
 impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
     type Output = (ElementPass, Vec<(usize, f64)>);
 
     fn visit<M: PressureLaw>(self, law: &M) -> Self::Output {
-        /// Elements per task of the parallel pass.
-        const CHUNK: usize = 256;
+        /// Blocks of [`LANES`] elements per task of the parallel pass (256 elements).
+        const CHUNK: usize = 256 / LANES;
         let Self {
             model,
             frame,
-            entries,
+            blocks,
         } = self;
-        let n = entries.len();
+        let n = model.layer.len();
         // An element with no surface in reach keeps these.
         let mut depth = vec![f64::NEG_INFINITY; n];
         let mut pressure = vec![0.0; n];
-        let sparse = if model.options.parallel {
-            let parts: Vec<Sparse> = entries
-                .par_chunks_mut(CHUNK)
-                .zip(depth.par_chunks_mut(CHUNK))
-                .zip(pressure.par_chunks_mut(CHUNK))
-                .enumerate()
-                .map(|(k, ((entries, depth), pressure))| {
-                    let mut part = Sparse::default();
-                    for (j, memory) in entries.iter_mut().enumerate() {
-                        let i = k * CHUNK + j;
-                        model.element(
-                            law,
-                            i,
-                            frame,
-                            memory,
-                            &mut part,
-                            (&mut depth[j], &mut pressure[j]),
-                        );
-                    }
-                    part
+        // The blocks of one stretch of the layer, `first` the index of its first block.
+        let run =
+            |first: usize, blocks: &mut [CacheBlock], depth: &mut [f64], pressure: &mut [f64]| {
+                pulp::Arch::new().dispatch(Stretch {
+                    model,
+                    law,
+                    frame,
+                    first,
+                    blocks,
+                    depth,
+                    pressure,
                 })
+            };
+        let sparse = if model.options.parallel {
+            let parts: Vec<Sparse> = blocks
+                .par_chunks_mut(CHUNK)
+                .zip(depth.par_chunks_mut(CHUNK * LANES))
+                .zip(pressure.par_chunks_mut(CHUNK * LANES))
+                .enumerate()
+                .map(|(k, ((blocks, depth), pressure))| run(k * CHUNK, blocks, depth, pressure))
                 .collect();
             parts.into_iter().fold(Sparse::default(), |mut all, part| {
                 all.append(part);
                 all
             })
         } else {
-            let mut all = Sparse::default();
-            for (i, memory) in entries.iter_mut().enumerate() {
-                model.element(
-                    law,
-                    i,
-                    frame,
-                    memory,
-                    &mut all,
-                    (&mut depth[i], &mut pressure[i]),
-                );
-            }
-            all
+            run(0, blocks, &mut depth, &mut pressure)
         };
         let pass = ElementPass {
             depth,
@@ -841,6 +1087,51 @@ impl<L: PressureLaw> LawVisitor for ElementLoop<'_, L> {
             failed: sparse.failed,
         };
         (pass, sparse.deep)
+    }
+}
+
+/// The blocks of one stretch of the layer through [`ContactModel::block`], compiled by
+/// [`pulp`] for the widest instruction set of the machine (AVX2 on x86-64 where present) so
+/// that the lanes run side by side. The same operations in any instruction set (Rust neither
+/// fuses multiply-adds nor reorders), so the same bits.
+struct Stretch<'a, L, M> {
+    model: &'a ContactModel<L>,
+    law: &'a M,
+    frame: &'a Frame,
+    /// Index of the stretch's first block.
+    first: usize,
+    blocks: &'a mut [CacheBlock],
+    depth: &'a mut [f64],
+    pressure: &'a mut [f64],
+}
+
+impl<L: PressureLaw, M: PressureLaw> pulp::WithSimd for Stretch<'_, L, M> {
+    type Output = Sparse;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Sparse {
+        let mut part = Sparse::default();
+        for (j, (memory, (depth, pressure))) in self
+            .blocks
+            .iter_mut()
+            .zip(
+                self.depth
+                    .chunks_mut(LANES)
+                    .zip(self.pressure.chunks_mut(LANES)),
+            )
+            .enumerate()
+        {
+            self.model.block(
+                self.law,
+                self.first + j,
+                self.frame,
+                memory,
+                &mut part,
+                depth,
+                pressure,
+            );
+        }
+        part
     }
 }
 
@@ -905,5 +1196,119 @@ impl Accumulator {
             peak_pressure: self.peak,
             active_elements: self.count,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arthro_geometry::primitives::plane_patch;
+    use arthro_geometry::{JointCoordinates, PlanePatch};
+    use nalgebra::Point3;
+
+    #[test]
+    fn lanes_transform_as_nalgebra_to_the_bit() {
+        // The reference is nalgebra's own `rot_t * (c - origin)` and `rot_t * n`, as the
+        // element-by-element pass computed them: at scattered poses, every lane of every block
+        // of a tilted layer must give the same bits.
+        let mesh = plane_patch(
+            &PlanePatch {
+                centre: Point3::new(1.3, -0.7, 2.1),
+                normal: Vector3::new(0.2, -0.3, 1.0).normalize(),
+                half_extents: [7.0, 5.0],
+            },
+            0.7,
+        )
+        .unwrap();
+        let layer = InsertLayer::new(&mesh, crate::Thickness::Uniform(6.0)).unwrap();
+        let blocks = layer_blocks(&layer);
+        assert_eq!(blocks.len(), layer.len().div_ceil(LANES));
+        for k in 0..40 {
+            let t = k as f64;
+            let pose = JointCoordinates::from_degrees_mm(
+                40.0 * (0.37 * t).sin(),
+                7.0 * (0.23 * t).cos(),
+                11.0 * (0.13 * t).sin(),
+                3.0 * (0.31 * t).cos(),
+                -4.0 * (0.19 * t).sin(),
+                -0.2 + (0.29 * t).cos(),
+            )
+            .to_pose();
+            let rot_t = pose.rotation.to_rotation_matrix().matrix().transpose();
+            let origin = pose.translation.vector;
+            let m: [[f64; 3]; 3] = std::array::from_fn(|r| std::array::from_fn(|q| rot_t[(r, q)]));
+            for (b, block) in blocks.iter().enumerate() {
+                let (c, n) = block.in_femoral_frame(&m, &origin);
+                for l in 0..LANES.min(layer.len() - b * LANES) {
+                    let i = b * LANES + l;
+                    let rc = rot_t * (layer.centroid(i) - origin);
+                    let rn = rot_t * layer.normal(i);
+                    for q in 0..3 {
+                        assert_eq!(c[q][l].to_bits(), rc[q].to_bits(), "pose {k} element {i}");
+                        assert_eq!(n[q][l].to_bits(), rn[q].to_bits(), "pose {k} element {i}");
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn exact_certificates_at_rest_match_a_cold_cache() {
+        // A cap (R 25 mm, rim radius 8 mm) on a flat layer reaching 4 mm beyond its rim: the
+        // elements just beyond the rim are near misses the grid cannot certify. The cap rests
+        // for three evaluations at each pose (so those elements get exact certificates), then
+        // slides 0.02 mm toward them, 60 times, until the rim has crossed some. The reference is
+        // a cold cache at every evaluation: depths and wrench bit for bit.
+        use arthro_geometry::primitives::sphere_cap;
+        use arthro_geometry::{CapSize, Facing, SphereCap};
+        let insert = plane_patch(
+            &PlanePatch {
+                centre: Point3::origin(),
+                normal: Vector3::z(),
+                half_extents: [12.0, 12.0],
+            },
+            0.5,
+        )
+        .unwrap();
+        let cap = SphereCap {
+            centre: Point3::new(0.0, 0.0, 25.0),
+            radius: 25.0,
+            pole: -Vector3::z(),
+            size: CapSize::PlanarRadius(8.0),
+        };
+        let model = ContactModel::new(
+            InsertLayer::new(&insert, crate::Thickness::Uniform(6.0)).unwrap(),
+            FemoralSurface::new(&sphere_cap(&cap, 0.25, Facing::Outward).unwrap()).unwrap(),
+            crate::LinearLaw::new(463.0, 0.46).unwrap(),
+        );
+        let mut warm = model.new_cache();
+        let (mut certified, mut seen) = (0, Vec::new());
+        for k in 0..60 {
+            let q = JointCoordinates::from_degrees_mm(0.0, 0.0, 0.0, 0.02 * k as f64, 0.0, -0.2)
+                .to_pose();
+            for _ in 0..3 {
+                let a = model.evaluate(&q, &mut warm).unwrap();
+                let b = model.evaluate(&q, &mut model.new_cache()).unwrap();
+                assert_eq!(a.depth, b.depth, "pose {k}: depths");
+                assert_eq!(a.wrench, b.wrench, "pose {k}");
+            }
+            certified += warm
+                .blocks
+                .iter()
+                .flat_map(|b| {
+                    (0..LANES).map(move |l| b.exact[l] && b.segment[l] && b.margin[l] > 0.0)
+                })
+                .filter(|&x| x)
+                .count();
+            let r = model.evaluate(&q, &mut model.new_cache()).unwrap();
+            seen.push(r.depth.iter().filter(|d| d.is_finite()).count());
+        }
+        // Exact certificates were made (and held while at rest), and the rim reached new
+        // elements on its side and left others.
+        assert!(
+            certified > 1000,
+            "{certified} exact certificates over the poses"
+        );
+        assert_ne!(seen.first(), seen.last());
     }
 }
