@@ -42,7 +42,35 @@ const SAMPLES: usize = NUM_FAN_SAMPLES - 2;
 /// `calcWrappingPlane`), where a sample without a converged point reuses the last one that had
 /// one (`init` before any).
 pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { fan_sum_avx512(a, r1, r1r2, init) };
+    }
     pulp::Arch::new().dispatch(Fan { a, r1, r1r2, init })
+}
+
+/// [`fan_sum`]'s blocks compiled for AVX-512F (eight `f64` lanes per register, 32 registers):
+/// the same source as pulp's AVX2 and scalar versions, so the same IEEE operations per lane in
+/// the same order (LLVM neither contracts nor reassociates Rust's floating-point operations, so
+/// no fused multiply-add appears although AVX-512F implies FMA; the divisions and square roots
+/// are `vdivpd` and `vsqrtpd`, correctly rounded, never the approximate `vrcp14pd` or
+/// `vrsqrt14pd`: `docs/performance.md` says how that was checked).
+///
+/// Compiled here with `target_feature` rather than through pulp because pulp offers AVX-512
+/// only through its `x86-v4` feature, which would switch faer's own kernels (COMAK's KKT
+/// solves) to AVX-512 as well, and so change their rounding with the machine; this function
+/// is the fan's alone.
+///
+/// # Safety
+/// The CPU must have AVX-512F (`is_x86_feature_detected!("avx512f")`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+fn fan_sum_avx512(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
+    // `with_simd` and the block functions are `inline(always)`: inlined here, their lane loops
+    // are vectorised for AVX-512F (pulp's `Scalar` token only names the generic instance).
+    pulp::WithSimd::with_simd(Fan { a, r1, r1r2, init }, pulp::Scalar)
 }
 
 struct Fan<'a> {
@@ -638,6 +666,58 @@ mod tests {
         assert!(worst_of[0] < worst_of[2]);
     }
 
+    /// The fan through each instruction set this machine has: AVX-512F (where present), pulp's
+    /// choice (AVX2 where present) and pulp's scalar fallback.
+    fn fan_sum_every_way(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> Vec<(&'static str, V3)> {
+        let fan = || Fan { a, r1, r1r2, init };
+        let mut out = vec![
+            ("pulp", pulp::Arch::new().dispatch(fan())),
+            ("scalar", pulp::WithSimd::with_simd(fan(), pulp::Scalar)),
+        ];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            // SAFETY: the CPU has AVX-512F.
+            #[allow(unsafe_code)]
+            out.push(("avx512", unsafe { fan_sum_avx512(a, r1, r1r2, init) }));
+        }
+        out
+    }
+
+    #[test]
+    fn the_avx512_blocks_equal_the_scalar_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx512 = false;
+        if !avx512 {
+            eprintln!("no AVX-512F on this machine: only pulp's paths compared");
+        }
+        // Random chords through random ellipsoids, and the same chords moved to start a little
+        // outside and inside the surface (samples outside start Newton's method at
+        // `a_max |p|`), with a NaN or a finite `init` for OpenSim's reused slot.
+        let mut compared = 0;
+        for (k, (a, r1, r1r2)) in random_chords(3000).into_iter().enumerate() {
+            let scale = [1.0, 1.0 + 1e-3, 1.0 - 1e-3][k % 3];
+            let init = if k % 2 == 0 {
+                V3::repeat(f64::NAN)
+            } else {
+                V3::new(0.1, -0.2, 0.3)
+            };
+            let (r1, r1r2) = (r1 * scale, r1r2 * scale);
+            let one_by_one = fan_sum_one_by_one(&a, &r1, &r1r2, init);
+            let ways = fan_sum_every_way(&a, &r1, &r1r2, init);
+            assert_eq!(ways.len(), if avx512 { 3 } else { 2 });
+            for (name, x) in ways {
+                assert!(
+                    same_bits(&x, &one_by_one),
+                    "{name}: a {a:?} r1 {r1:?} r1r2 {r1r2:?}: {x:?} vs {one_by_one:?}"
+                );
+            }
+            compared += 1;
+        }
+        assert_eq!(compared, 3000);
+    }
+
     #[test]
     fn samples_on_a_coordinate_plane_and_unconverged_ones_follow_opensim() {
         let a = V3::new(1.3, 0.9, 0.8);
@@ -647,17 +727,26 @@ mod tests {
         let init = V3::new(7.0, 8.0, 9.0);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         // A chord crossing the plane y = 0 at a sample (i = 150): one special sample.
         let r1 = V3::new(-0.5, -0.25, 0.1);
         let r1r2 = V3::new(1.0, 0.5, 0.1);
         assert_eq!((r1 + (150.0 / 300.0) * r1r2)[1], 0.0);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         // NaN samples never converge: each reuses `init`, as OpenSim's output slot, and the
         // direction to it (of NaN length) counts as zero.
         let r1 = V3::new(f64::NAN, 0.2, 0.1);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         assert_eq!(x, V3::zeros());
         let r1 = V3::new(0.3, 0.2, 0.1);
         let x = fan_sum(&a, &r1, &(r1 * 1e300), init);
@@ -665,5 +754,8 @@ mod tests {
             &x,
             &fan_sum_one_by_one(&a, &r1, &(r1 * 1e300), init)
         ));
+        for (name, y) in fan_sum_every_way(&a, &r1, &(r1 * 1e300), init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
     }
 }
