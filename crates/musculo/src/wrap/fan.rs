@@ -13,7 +13,8 @@
 //! each unit vector and the sum (still added in sample order) are those of the sample-by-sample
 //! loop **bit for bit**, whatever the instruction set. [`pulp`] (faer's SIMD layer) picks the
 //! widest instruction set of the machine at run time (AVX2 on x86-64 where present), which is
-//! safe code here. The rare samples that OpenSim treats otherwise keep its scalar path: a sample
+//! safe code here; on a CPU with AVX-512F the same blocks written with `std::arch` for it run
+//! instead ([`avx512`], which says why they are hand-written). The rare samples that OpenSim treats otherwise keep its scalar path: a sample
 //! on a coordinate plane (the ellipse of that section) and a sample whose 64 steps do not
 //! converge (OpenSim then keeps the previous sample's point in its reused output slot).
 //!
@@ -28,6 +29,9 @@ use nalgebra::Vector3;
 use super::ellipsoid::{NUM_FAN_SAMPLES, closest_point};
 use super::math::{ROUNDOFF_ERROR, unit};
 
+#[cfg(target_arch = "x86_64")]
+mod avx512;
+
 type V3 = Vector3<f64>;
 
 /// Samples per block: enough independent Newton iterations to fill the vector units (four
@@ -41,36 +45,18 @@ const SAMPLES: usize = NUM_FAN_SAMPLES - 2;
 /// its closest point on the ellipsoid with semi-axes `a` (scaled units, as OpenSim's
 /// `calcWrappingPlane`), where a sample without a converged point reuses the last one that had
 /// one (`init` before any).
+///
+/// On a CPU with AVX-512F the blocks written for it in [`avx512`] run, else pulp's choice of
+/// instruction set (AVX2 where present) for the portable blocks below: the same numbers bit
+/// for bit either way.
 pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx512f") {
         // SAFETY: the CPU has AVX-512F, checked just above.
         #[allow(unsafe_code)]
-        return unsafe { fan_sum_avx512(a, r1, r1r2, init) };
+        return unsafe { avx512::fan_sum(a, r1, r1r2, init) };
     }
     pulp::Arch::new().dispatch(Fan { a, r1, r1r2, init })
-}
-
-/// [`fan_sum`]'s blocks compiled for AVX-512F (eight `f64` lanes per register, 32 registers):
-/// the same source as pulp's AVX2 and scalar versions, so the same IEEE operations per lane in
-/// the same order (LLVM neither contracts nor reassociates Rust's floating-point operations, so
-/// no fused multiply-add appears although AVX-512F implies FMA; the divisions and square roots
-/// are `vdivpd` and `vsqrtpd`, correctly rounded, never the approximate `vrcp14pd` or
-/// `vrsqrt14pd`: `docs/performance.md` says how that was checked).
-///
-/// Compiled here with `target_feature` rather than through pulp because pulp offers AVX-512
-/// only through its `x86-v4` feature, which would switch faer's own kernels (COMAK's KKT
-/// solves) to AVX-512 as well, and so change their rounding with the machine; this function
-/// is the fan's alone.
-///
-/// # Safety
-/// The CPU must have AVX-512F (`is_x86_feature_detected!("avx512f")`).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-fn fan_sum_avx512(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
-    // `with_simd` and the block functions are `inline(always)`: inlined here, their lane loops
-    // are vectorised for AVX-512F (pulp's `Scalar` token only names the generic instance).
-    pulp::WithSimd::with_simd(Fan { a, r1, r1r2, init }, pulp::Scalar)
 }
 
 struct Fan<'a> {
@@ -678,7 +664,7 @@ mod tests {
         if std::arch::is_x86_feature_detected!("avx512f") {
             // SAFETY: the CPU has AVX-512F.
             #[allow(unsafe_code)]
-            out.push(("avx512", unsafe { fan_sum_avx512(a, r1, r1r2, init) }));
+            out.push(("avx512", unsafe { avx512::fan_sum(a, r1, r1r2, init) }));
         }
         out
     }

@@ -1,0 +1,176 @@
+//! The fan's blocks hand-written for AVX-512F with `std::arch` (eight `f64` lanes per register).
+//!
+//! Why by hand: [`pulp`] (faer's SIMD layer, which runs the portable blocks of the parent module
+//! on AVX2) offers AVX-512 only through its `x86-v4` feature, and that feature would switch
+//! faer's own kernels (COMAK's KKT solves) to AVX-512 as well, changing their rounding with the
+//! machine. This module is the fan's alone; nothing else changes instruction set.
+//!
+//! Bit for bit the portable blocks: each lane takes the same IEEE operations in the same order
+//! as [`Block::run`] (written out below operation by operation, left to right as Rust evaluates
+//! them); no fused multiply-add (`_mm512_fmadd_pd` is never called, and LLVM does not contract
+//! the separate `_mm512_mul_pd` and `_mm512_add_pd`); the divisions and square roots are
+//! `_mm512_div_pd` / `_mm512_maskz_div_pd` (`vdivpd`) and `_mm512_sqrt_pd` (`vsqrtpd`), correctly
+//! rounded as IEEE 754 requires, not the approximations `_mm512_rcp14_pd` / `_mm512_rsqrt14_pd`;
+//! comparisons are ordered (`_CMP_LT_OQ`, `_CMP_LE_OQ`: false on NaN, as Rust's `<` and `<=`).
+//! The unit tests of the parent module compare the result with the portable blocks bit for bit.
+
+use std::arch::x86_64::*;
+
+use super::{Block, NUM_FAN_SAMPLES, ROUNDOFF_ERROR, SAMPLES, V3};
+
+/// Eight lanes into `x` (at least eight long).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn store(x: &mut [f64], v: __m512d) {
+    assert!(x.len() >= 8);
+    // SAFETY: eight writable f64 (checked above); `storeu` needs no alignment.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm512_storeu_pd(x.as_mut_ptr(), v)
+    }
+}
+
+/// The lanes of a mask as booleans.
+#[inline(always)]
+fn bools(m: __mmask8, out: &mut [bool]) {
+    for (l, b) in out.iter_mut().enumerate().take(8) {
+        *b = m & (1 << l) != 0;
+    }
+}
+
+/// [`Block::run`] for the samples `first + 1 ..= first + N` (past the last sample, the last
+/// one repeated, as `consecutive`), `V = N / 8` registers at a time, into `out`.
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn run<const N: usize, const V: usize>(
+    a: &V3,
+    r1: &V3,
+    r1r2: &V3,
+    first: usize,
+    out: &mut Block<N>,
+) {
+    debug_assert_eq!(N, 8 * V);
+    let set = _mm512_set1_pd;
+    let (mul, add, sub, div) = (_mm512_mul_pd, _mm512_add_pd, _mm512_sub_pd, _mm512_div_pd);
+    let a2s = [a[0] * a[0], a[1] * a[1], a[2] * a[2]];
+    let a2 = [set(a2s[0]), set(a2s[1]), set(a2s[2])];
+    let a_max = set(a.max());
+    let zero = _mm512_setzero_pd();
+
+    let mut p = [[zero; V]; 3];
+    let mut t = [zero; V];
+    let mut w2 = [[zero; V]; 3]; // a2u2, b2v2, c2w2
+    let iota = _mm512_set_pd(8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0);
+    for v in 0..V {
+        // The sample indices as f64 (small integers: exact), capped at the last sample.
+        let index = _mm512_min_pd(add(set((first + 8 * v) as f64), iota), set(SAMPLES as f64));
+        let s = div(index, set(NUM_FAN_SAMPLES as f64));
+        for k in 0..3 {
+            p[k][v] = add(set(r1[k]), mul(s, set(r1r2[k])));
+        }
+        let [u, y, w] = [p[0][v], p[1][v], p[2][v]];
+        let near = |x| _mm512_cmp_pd_mask::<_CMP_LE_OQ>(_mm512_abs_pd(x), set(ROUNDOFF_ERROR));
+        let special = near(u) | near(y) | near(w);
+        bools(special, &mut out.special[8 * v..]);
+        let (x, yy, z) = (div(u, set(a[0])), div(y, set(a[1])), div(w, set(a[2])));
+        let level = add(add(mul(x, x), mul(yy, yy)), mul(z, z));
+        let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(level, set(1.0));
+        let norm = _mm512_sqrt_pd(add(add(mul(u, u), mul(y, y)), mul(w, w)));
+        t[v] = _mm512_mask_blend_pd(inside, mul(a_max, norm), zero);
+        for k in 0..3 {
+            w2[k][v] = mul(mul(a2[k], p[k][v]), p[k][v]);
+        }
+    }
+
+    let mut converged: [__mmask8; V] = [0; V];
+    for _ in 0..64 {
+        let mut f = [zero; V];
+        let mut all = true;
+        for v in 0..V {
+            let (pp, q, r) = (add(t[v], a2[0]), add(t[v], a2[1]), add(t[v], a2[2]));
+            let (p2, q2, r2) = (mul(pp, pp), mul(q, q), mul(r, r));
+            // p2 * q2 * r2 - a2u2 * q2 * r2 - b2v2 * p2 * r2 - c2w2 * p2 * q2
+            let f0 = sub(mul(mul(p2, q2), r2), mul(mul(w2[0][v], q2), r2));
+            let f1 = sub(f0, mul(mul(w2[1][v], p2), r2));
+            f[v] = sub(f1, mul(mul(w2[2][v], p2), q2));
+            converged[v] |= _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(f[v]), set(1e-9));
+            all &= converged[v] == 0xff;
+        }
+        if all {
+            break;
+        }
+        for v in 0..V {
+            let (pp, q, r) = (add(t[v], a2[0]), add(t[v], a2[1]), add(t[v], a2[2]));
+            let (pq, pr, qr) = (mul(pp, q), mul(pp, r), mul(q, r));
+            let pqr = mul(pq, r);
+            // 2 * (pqr * (qr + pr + pq) - a2u2 * qr * (q + r) - b2v2 * pr * (pp + r)
+            //      - c2w2 * pq * (pp + q))
+            let g0 = sub(
+                mul(pqr, add(add(qr, pr), pq)),
+                mul(mul(w2[0][v], qr), add(q, r)),
+            );
+            let g1 = sub(g0, mul(mul(w2[1][v], pr), add(pp, r)));
+            let g2 = sub(g1, mul(mul(w2[2][v], pq), add(pp, q)));
+            let fp = mul(set(2.0), g2);
+            let next = sub(t[v], div(f[v], fp));
+            t[v] = _mm512_mask_blend_pd(converged[v], next, t[v]);
+        }
+    }
+
+    for v in 0..V {
+        let lanes = 8 * v..;
+        let mut d = [zero; 3];
+        for k in 0..3 {
+            let c = div(mul(a2[k], p[k][v]), add(t[v], a2[k]));
+            d[k] = sub(c, p[k][v]);
+            store(&mut out.c[k][lanes.clone()], c);
+        }
+        let n = _mm512_sqrt_pd(add(add(mul(d[0], d[0]), mul(d[1], d[1])), mul(d[2], d[2])));
+        let positive = _mm512_cmp_pd_mask::<_CMP_GT_OQ>(n, zero);
+        for (unit, d) in out.unit.iter_mut().zip(d) {
+            store(
+                &mut unit[lanes.clone()],
+                _mm512_maskz_div_pd(positive, d, n),
+            );
+        }
+        store(&mut out.t[lanes.clone()], t[v]);
+        bools(converged[v], &mut out.converged[lanes]);
+    }
+}
+
+/// A block for [`run`] to fill.
+#[inline(always)]
+fn empty<const N: usize>() -> Block<N> {
+    Block {
+        c: [[0.0; N]; 3],
+        unit: [[0.0; N]; 3],
+        converged: [false; N],
+        special: [false; N],
+        t: [0.0; N],
+    }
+}
+
+/// [`super::fan_sum`] with the blocks above: the same blocks of 32 and 16 samples, summed by
+/// the same [`Block::accumulate`].
+///
+/// Calling it is `unsafe` outside AVX-512F code: the CPU must have AVX-512F
+/// (`is_x86_feature_detected!("avx512f")`).
+#[target_feature(enable = "avx512f")]
+pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
+    let mut last = init;
+    let mut sum = V3::zeros();
+    let mut first = 0;
+    let mut b = empty::<32>();
+    while first + 32 <= SAMPLES {
+        run::<32, 4>(a, r1, r1r2, first, &mut b);
+        b.accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        first += 32;
+    }
+    let mut b = empty::<16>();
+    while first < SAMPLES {
+        run::<16, 2>(a, r1, r1r2, first, &mut b);
+        b.accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        first += 16;
+    }
+    sum
+}
