@@ -30,16 +30,10 @@ fn store(x: &mut [f64], v: __m512d) {
     }
 }
 
-/// The lanes of a mask as booleans.
-#[inline(always)]
-fn bools(m: __mmask8, out: &mut [bool]) {
-    for (l, b) in out.iter_mut().enumerate().take(8) {
-        *b = m & (1 << l) != 0;
-    }
-}
-
 /// [`Block::run`] for the samples `first + 1 ..= first + N` (past the last sample, the last
-/// one repeated, as `consecutive`), `V = N / 8` registers at a time, into `out`.
+/// one repeated, as `consecutive`), `V = N / 8` registers at a time, into `out`'s closest
+/// points, unit vectors and `t`. Returns the lanes' masks (bit `l` for lane `l`): converged and
+/// special, which [`with_flags`] writes into `out` where [`Block::accumulate`] needs them.
 #[target_feature(enable = "avx512f")]
 #[inline]
 fn run<const N: usize, const V: usize>(
@@ -48,7 +42,7 @@ fn run<const N: usize, const V: usize>(
     r1r2: &V3,
     first: usize,
     out: &mut Block<N>,
-) {
+) -> (u64, u64) {
     debug_assert_eq!(N, 8 * V);
     let set = _mm512_set1_pd;
     let (mul, add, sub, div) = (_mm512_mul_pd, _mm512_add_pd, _mm512_sub_pd, _mm512_div_pd);
@@ -60,6 +54,7 @@ fn run<const N: usize, const V: usize>(
     let mut p = [[zero; V]; 3];
     let mut t = [zero; V];
     let mut w2 = [[zero; V]; 3]; // a2u2, b2v2, c2w2
+    let mut special_bits = 0;
     let iota = _mm512_set_pd(8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0);
     for v in 0..V {
         // The sample indices as f64 (small integers: exact), capped at the last sample.
@@ -70,8 +65,7 @@ fn run<const N: usize, const V: usize>(
         }
         let [u, y, w] = [p[0][v], p[1][v], p[2][v]];
         let near = |x| _mm512_cmp_pd_mask::<_CMP_LE_OQ>(_mm512_abs_pd(x), set(ROUNDOFF_ERROR));
-        let special = near(u) | near(y) | near(w);
-        bools(special, &mut out.special[8 * v..]);
+        special_bits |= u64::from(near(u) | near(y) | near(w)) << (8 * v);
         let (x, yy, z) = (div(u, set(a[0])), div(y, set(a[1])), div(w, set(a[2])));
         let level = add(add(mul(x, x), mul(yy, yy)), mul(z, z));
         let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(level, set(1.0));
@@ -133,9 +127,31 @@ fn run<const N: usize, const V: usize>(
                 _mm512_maskz_div_pd(positive, d, n),
             );
         }
-        store(&mut out.t[lanes.clone()], t[v]);
-        bools(converged[v], &mut out.converged[lanes]);
+        store(&mut out.t[lanes], t[v]);
     }
+    let converged_bits = (0..V).fold(0, |m, v| m | u64::from(converged[v]) << (8 * v));
+    (converged_bits, special_bits)
+}
+
+/// `b` with its lanes' flags from [`run`]'s masks.
+#[inline(always)]
+fn with_flags<const N: usize>(b: &mut Block<N>, (converged, special): (u64, u64)) -> &Block<N> {
+    for l in 0..N {
+        b.converged[l] = converged & (1 << l) != 0;
+        b.special[l] = special & (1 << l) != 0;
+    }
+    b
+}
+
+/// [`Block::accumulate`] for a block whose `count` first lanes all converged and none is
+/// special (nearly every block): the same additions in the same order, without the flags.
+#[inline(always)]
+fn accumulate_regular<const N: usize>(b: &Block<N>, count: usize, last: &mut V3, sum: &mut V3) {
+    for l in 0..count {
+        *sum += V3::new(b.unit[0][l], b.unit[1][l], b.unit[2][l]);
+    }
+    let l = count - 1;
+    *last = V3::new(b.c[0][l], b.c[1][l], b.c[2][l]);
 }
 
 /// A block for [`run`] to fill.
@@ -162,14 +178,25 @@ pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
     let mut first = 0;
     let mut b = empty::<32>();
     while first + 32 <= SAMPLES {
-        run::<32, 4>(a, r1, r1r2, first, &mut b);
-        b.accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        let flags = run::<32, 4>(a, r1, r1r2, first, &mut b);
+        if flags == (u64::from(u32::MAX), 0) {
+            accumulate_regular(&b, 32, &mut last, &mut sum);
+        } else {
+            with_flags(&mut b, flags).accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        }
         first += 32;
     }
     let mut b = empty::<16>();
     while first < SAMPLES {
-        run::<16, 2>(a, r1, r1r2, first, &mut b);
-        b.accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        let (converged, special) = run::<16, 2>(a, r1, r1r2, first, &mut b);
+        let count = 16.min(SAMPLES - first);
+        let lanes = (1 << count) - 1;
+        if converged & lanes == lanes && special & lanes == 0 {
+            accumulate_regular(&b, count, &mut last, &mut sum);
+        } else {
+            with_flags(&mut b, (converged, special))
+                .accumulate(a, r1, r1r2, first, &mut last, &mut sum);
+        }
         first += 16;
     }
     sum
