@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use super::math::{ROUNDOFF_ERROR, dsign, unit};
+use super::math::{ROUNDOFF_ERROR, div_pairs, dsign, unit};
 use super::{
     FanSampling, Quadrant, SurfacePoints, WrapError, WrapMethod, WrapOptions, WrapPath, WrapResult,
 };
@@ -280,11 +280,20 @@ struct WrappingPoint {
 
 /// Residuals of the tangent-point equations at `r` with tangent-plane offset `d`: in the
 /// wrapping plane, on the surface, the tangent plane through `r` and through `p`.
+///
+/// Its six divisions (`r / a^2` for the normal, `r / a` for the level) go two at a time
+/// ([`div_pairs`]), the same quotients as `2.0 * r.component_div(&a.component_mul(a))` and
+/// `r.component_div(a)`.
 fn residuals(r: &V3, d: f64, p: &V3, a: &V3, vs: &V3, vs4: f64) -> Vector4<f64> {
-    let nr = 2.0 * r.component_div(&a.component_mul(a));
+    let a2 = a.component_mul(a);
+    let q = div_pairs(
+        [r[0], r[1], r[2], r[0], r[1], r[2]],
+        [a2[0], a2[1], a2[2], a[0], a[1], a[2]],
+    );
+    let nr = 2.0 * V3::new(q[0], q[1], q[2]);
     Vector4::new(
         vs.dot(r) + vs4,
-        r.component_div(a).norm_squared() - 1.0,
+        V3::new(q[3], q[4], q[5]).norm_squared() - 1.0,
         nr.dot(r) + d,
         nr.dot(p) + d,
     )
@@ -309,11 +318,21 @@ fn tangent_point(pe: f64, r: &mut V3, p: &V3, a: &V3, vs: &V3, vs4: f64) {
         nit += 1;
         // dedth[i][j]: derivative of residual j with respect to unknown i (r then d).
         let mut dedth = Matrix4::zeros();
+        // 2 r / a^2, 2 (2 r) / a^2 and 2 p / a^2, the divisions two at a time.
+        let (r2, r4, p2) = (2.0 * *r, 2.0 * (2.0 * *r), 2.0 * p);
+        let q = div_pairs(
+            [
+                r2[0], r2[1], r2[2], r4[0], r4[1], r4[2], p2[0], p2[1], p2[2],
+            ],
+            [
+                a2[0], a2[1], a2[2], a2[0], a2[1], a2[2], a2[0], a2[1], a2[2],
+            ],
+        );
         for i in 0..3 {
             dedth[(i, 0)] = vs[i];
-            dedth[(i, 1)] = 2.0 * r[i] / a2[i];
-            dedth[(i, 2)] = 2.0 * (2.0 * r[i]) / a2[i];
-            dedth[(i, 3)] = 2.0 * p[i] / a2[i];
+            dedth[(i, 1)] = q[i];
+            dedth[(i, 2)] = q[3 + i];
+            dedth[(i, 3)] = q[6 + i];
         }
         dedth[(3, 2)] = 1.0;
         dedth[(3, 3)] = 1.0;
@@ -528,4 +547,44 @@ fn closest_point_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
         t -= f / fp;
     }
     (a2 * u / p, b2 * v / q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn residuals_with_paired_divisions_are_nalgebras_bit_for_bit() {
+        // The residuals as written with nalgebra's component-wise divisions, against the
+        // paired ones, at random points near random ellipsoids (scaled units).
+        let nalgebra = |r: &V3, d: f64, p: &V3, a: &V3, vs: &V3, vs4: f64| {
+            let nr = 2.0 * r.component_div(&a.component_mul(a));
+            Vector4::new(
+                vs.dot(r) + vs4,
+                r.component_div(a).norm_squared() - 1.0,
+                nr.dot(r) + d,
+                nr.dot(p) + d,
+            )
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            let r = V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 4.0;
+            let p = V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 8.0;
+            let vs = unit(&V3::new(next() - 0.5, next() - 0.5, next() - 0.5));
+            let (d, vs4) = (next() - 0.5, next() - 0.5);
+            let x = residuals(&r, d, &p, &a, &vs, vs4);
+            let y = nalgebra(&r, d, &p, &a, &vs, vs4);
+            assert!(
+                (0..4).all(|i| x[i].to_bits() == y[i].to_bits()),
+                "{x:?} vs {y:?}"
+            );
+        }
+    }
 }

@@ -10,6 +10,36 @@ pub(crate) const ROUNDOFF_ERROR: f64 = 2e-13;
 /// OpenSim's `LINE_EPSILON` (WrapMath.cpp).
 const LINE_EPSILON: f64 = 1e-5;
 
+/// The quotients `n[i] / d[i]`, each correctly rounded as `/` is (IEEE 754 division, the same
+/// numbers bit for bit), two at a time on x86-64 with SSE2's `divpd` (every x86-64 CPU has
+/// it): independent divisions issue half as many divider instructions as one by one, which is
+/// what the tangent-point iteration waits on.
+#[inline(always)]
+pub(crate) fn div_pairs<const N: usize>(n: [f64; N], d: [f64; N]) -> [f64; N] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_cvtsd_f64, _mm_div_pd, _mm_set_pd, _mm_unpackhi_pd};
+        let mut q = [0.0; N];
+        for i in (0..N / 2).map(|k| 2 * k) {
+            // SAFETY: SSE2 is part of x86-64 itself (these intrinsics take no pointers); Rust
+            // asks for `unsafe` all the same outside a `target_feature(enable = "sse2")`
+            // function.
+            #[allow(unsafe_code)]
+            unsafe {
+                let v = _mm_div_pd(_mm_set_pd(n[i + 1], n[i]), _mm_set_pd(d[i + 1], d[i]));
+                q[i] = _mm_cvtsd_f64(v);
+                q[i + 1] = _mm_cvtsd_f64(_mm_unpackhi_pd(v, v));
+            }
+        }
+        if N % 2 == 1 {
+            q[N - 1] = n[N - 1] / d[N - 1];
+        }
+        q
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    std::array::from_fn(|i| n[i] / d[i])
+}
+
 /// OpenSim's `DSIGN`: +1 for zero and positive values, -1 for negative ones.
 pub(crate) fn dsign(a: f64) -> i32 {
     if a >= 0.0 { 1 } else { -1 }
@@ -92,4 +122,57 @@ pub(crate) fn rotate(v: &V3, axis: &V3, angle: f64) -> V3 {
 /// rounding puts beyond 1 gives NaN there and here alike.
 pub(crate) fn acos_angle(a: &V3, b: &V3) -> f64 {
     (a.dot(b) / (a.norm() * b.norm())).acos()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn divisions_in_pairs_are_the_divisions_bit_for_bit() {
+        // Random finite operands over many binades, and the IEEE special values (zeros of both
+        // signs, infinities, NaN, subnormals), each against Rust's `/`.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            state
+        };
+        let special = [
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE / 3.0,
+            -5e-324,
+            1.0,
+            3.0,
+        ];
+        let mut value = |k: usize| {
+            let bits = next();
+            if k.is_multiple_of(7) {
+                special[(bits % special.len() as u64) as usize]
+            } else {
+                // a random sign, mantissa and exponent within 2^-60 .. 2^60
+                let exponent = 1023 - 60 + (bits >> 52) % 121;
+                f64::from_bits((bits & 0x800f_ffff_ffff_ffff) | (exponent << 52))
+            }
+        };
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+        for case in 0..20_000 {
+            let n: [f64; 9] = std::array::from_fn(|i| value(case + i));
+            let d: [f64; 9] = std::array::from_fn(|i| value(case + 3 * i + 1));
+            let q = div_pairs(n, d);
+            for i in 0..9 {
+                assert!(same(q[i], n[i] / d[i]), "{} / {}: {}", n[i], d[i], q[i]);
+            }
+            let q6 = div_pairs(
+                [n[0], n[1], n[2], n[3], n[4], n[5]],
+                [d[0], d[1], d[2], d[3], d[4], d[5]],
+            );
+            assert!((0..6).all(|i| same(q6[i], q[i])));
+        }
+    }
 }
