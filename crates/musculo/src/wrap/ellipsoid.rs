@@ -14,6 +14,9 @@ use super::{
 
 type V3 = Vector3<f64>;
 
+#[cfg(target_arch = "x86_64")]
+mod axial;
+
 /// Below this axis alignment the wrapping plane comes from the fan alone.
 const MU_BLEND_MIN: f64 = 0.7073;
 /// Above this axis alignment the wrapping plane comes from the axial technique alone.
@@ -201,12 +204,11 @@ impl WrapEllipsoid {
         let mut mu = unit(p1p2).abs();
         let mut t = [0.0; 3];
         let mut sv = [V3::zeros(); 3];
-        let mut axial_c1 = [V3::repeat(f64::NAN); 3];
         for i in 0..3 {
             t[i] = -r1[i] / r1r2[i];
             sv[i] = r1 + t[i] * r1r2;
-            axial_c1[i] = closest_point(a, &sv[i], Some(i)).unwrap_or(axial_c1[i]);
         }
+        let axial_c1 = axial_closest_points(a, &sv);
         let mut best = 0;
         for i in 1..3 {
             if mu[i] > mu[best] {
@@ -440,6 +442,18 @@ fn surface_polyline(
     (length, points)
 }
 
+/// `closest_point(a, &sv[i], Some(i))` for the three axes (always a point): side by side in
+/// AVX lanes where the CPU has AVX ([`axial`], the same points bit for bit), else one by one.
+fn axial_closest_points(a: &V3, sv: &[V3; 3]) -> [V3; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { axial::axial_closest_points(a, sv) };
+    }
+    std::array::from_fn(|i| closest_point(a, &sv[i], Some(i)).unwrap_or(V3::repeat(f64::NAN)))
+}
+
 /// The point of the ellipsoid with semi-axes `a` closest to `p` (Eberly, Graphics Gems IV, as
 /// OpenSim's `findClosestPoint`): in the elliptical section normal to `special_axis`, or to a
 /// coordinate plane `p` lies on; otherwise by Newton's method on the Lagrange parameter. `None`
@@ -552,6 +566,50 @@ fn closest_point_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_axial_closest_points_in_lanes_are_the_scalar_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this machine: nothing to compare");
+            return;
+        }
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let same = |x: &V3, y: &V3| {
+            (0..3).all(|k| x[k].to_bits() == y[k].to_bits() || (x[k].is_nan() && y[k].is_nan()))
+        };
+        for case in 0..20_000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            // Points inside and outside, some on an axis of their section (OpenSim's special
+            // cases), some not finite.
+            let mut sv: [V3; 3] = std::array::from_fn(|_| {
+                V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * (1.0 + 4.0 * next())
+            });
+            match case % 10 {
+                0 => sv[case % 3][(case / 3) % 3] = 0.0,
+                1 => sv[case % 3][(case / 3) % 3] = 1e-14,
+                2 => sv[1][0] = f64::NAN,
+                3 => sv[2][1] = f64::INFINITY,
+                _ => {}
+            }
+            let lanes = axial_closest_points(&a, &sv);
+            for i in 0..3 {
+                let scalar = closest_point(&a, &sv[i], Some(i)).unwrap();
+                assert!(
+                    same(&lanes[i], &scalar),
+                    "a {a:?} sv {:?} axis {i}: {:?} vs {scalar:?}",
+                    sv[i],
+                    lanes[i]
+                );
+            }
+        }
+    }
 
     #[test]
     fn residuals_with_paired_divisions_are_nalgebras_bit_for_bit() {
