@@ -652,21 +652,38 @@ mod tests {
         assert!(worst_of[0] < worst_of[2]);
     }
 
-    /// The fan through each instruction set this machine has: AVX-512F (where present), pulp's
-    /// choice (AVX2 where present) and pulp's scalar fallback.
-    fn fan_sum_every_way(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> Vec<(&'static str, V3)> {
-        let fan = || Fan { a, r1, r1r2, init };
-        let mut out = vec![
-            ("pulp", pulp::Arch::new().dispatch(fan())),
-            ("scalar", pulp::WithSimd::with_simd(fan(), pulp::Scalar)),
+    type FanFn = fn(&V3, &V3, &V3, V3) -> V3;
+
+    /// The fan's implementations this machine can run: AVX-512F (where present), pulp's choice
+    /// (AVX2 where present) and pulp's scalar fallback.
+    fn fan_ways() -> Vec<(&'static str, FanFn)> {
+        let mut out: Vec<(&'static str, FanFn)> = vec![
+            ("pulp", |a, r1, r1r2, init| {
+                pulp::Arch::new().dispatch(Fan { a, r1, r1r2, init })
+            }),
+            ("scalar", |a, r1, r1r2, init| {
+                pulp::WithSimd::with_simd(Fan { a, r1, r1r2, init }, pulp::Scalar)
+            }),
         ];
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx512f") {
-            // SAFETY: the CPU has AVX-512F.
-            #[allow(unsafe_code)]
-            out.push(("avx512", unsafe { avx512::fan_sum(a, r1, r1r2, init) }));
+            out.push(("avx512", |a, r1, r1r2, init| {
+                // SAFETY: the CPU has AVX-512F, checked before this function is listed.
+                #[allow(unsafe_code)]
+                unsafe {
+                    avx512::fan_sum(a, r1, r1r2, init)
+                }
+            }));
         }
         out
+    }
+
+    /// The fan through each of [`fan_ways`].
+    fn fan_sum_every_way(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> Vec<(&'static str, V3)> {
+        fan_ways()
+            .into_iter()
+            .map(|(name, f)| (name, f(a, r1, r1r2, init)))
+            .collect()
     }
 
     #[test]
@@ -702,6 +719,27 @@ mod tests {
             compared += 1;
         }
         assert_eq!(compared, 3000);
+    }
+
+    /// Time per fan of each instruction set this machine has (a measurement, not a pass/fail
+    /// test): `cargo test --release -p arthro-musculo --lib time_per_fan -- --ignored
+    /// --nocapture`. The minimum over 50 rounds of 200 random chords.
+    #[test]
+    #[ignore = "a measurement, printed"]
+    fn time_per_fan() {
+        let chords = random_chords(200);
+        let init = V3::repeat(f64::NAN);
+        for (name, f) in fan_ways() {
+            let mut best = f64::INFINITY;
+            for _ in 0..50 {
+                let start = std::time::Instant::now();
+                for (a, r1, r1r2) in &chords {
+                    std::hint::black_box(f(a, r1, r1r2, init));
+                }
+                best = best.min(start.elapsed().as_secs_f64() / chords.len() as f64);
+            }
+            eprintln!("{name}: {:.2} us per fan", best * 1e6);
+        }
     }
 
     #[test]
