@@ -428,14 +428,20 @@ fn surface_polyline(
 
     let mut points = Vec::with_capacity(segments + 1);
     points.push(*r1);
-    for i in 1..segments {
+    // The sines and cosines first (calls into the C library), then the points from them in a
+    // loop without calls, which the compiler may vectorise (the same operations per point).
+    points.extend((1..segments).map(|i| {
         let (s, c) = (i as f64 * dphi).sin_cos();
+        V3::new(s, c, 0.0)
+    }));
+    for point in &mut points[1..] {
+        let (s, c) = (point[0], point[1]);
         let ray = c * ar1 + s * vsy;
         let f1 = ray.component_div(a);
         let aa = f1.dot(&f1);
         let bb = 2.0 * f1.dot(&f2);
         let mu = (-bb + (bb * bb - 4.0 * aa * cc).sqrt()) / (2.0 * aa);
-        points.push(a0 + mu * ray);
+        *point = a0 + mu * ray;
     }
     points.push(*r2);
     let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
@@ -609,6 +615,73 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn the_surface_polyline_is_the_point_by_point_loop_bit_for_bit() {
+        // OpenSim's loop, each point from its own sine and cosine, against the split loops.
+        let one_by_one = |r1: &V3, r2: &V3, a: &V3, vs: &V3, vs4: f64, far: bool, factor: f64| {
+            let segments =
+                (((r1 - r2).norm() / factor / SEGMENT_LENGTH) as usize).min(MAX_SEGMENTS);
+            let imax = (0..3).fold(0, |m, i| if vs[i].abs() > vs[m].abs() { i } else { m });
+            let mut u = V3::zeros();
+            u[imax] = 1.0;
+            let a0 = u * (-vs4 / vs.dot(&u));
+            let (ar1, ar2) = (unit(&(r1 - a0)), unit(&(r2 - a0)));
+            let phi0 = ar1.dot(&ar2).acos();
+            let dphi = if far {
+                -(2.0 * PI - phi0) / segments as f64
+            } else {
+                phi0 / segments as f64
+            };
+            let vsy = unit(&ar1.cross(&ar2)).cross(&ar1);
+            let f2 = a0.component_div(a);
+            let cc = f2.dot(&f2) - 1.0;
+            let mut points = vec![*r1];
+            for i in 1..segments {
+                let (s, c) = (i as f64 * dphi).sin_cos();
+                let ray = c * ar1 + s * vsy;
+                let f1 = ray.component_div(a);
+                let aa = f1.dot(&f1);
+                let bb = 2.0 * f1.dot(&f2);
+                let mu = (-bb + (bb * bb - 4.0 * aa * cc).sqrt()) / (2.0 * aa);
+                points.push(a0 + mu * ray);
+            }
+            points.push(*r2);
+            let length: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            (length, points)
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut compared = 0;
+        for case in 0..2000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            let a = a * (3.0 / a.sum());
+            // Two surface points and the plane through them and a third one.
+            let on_surface = |v: V3| v.component_mul(&a) / v.norm();
+            let dir = |n: &mut dyn FnMut() -> f64| V3::new(n() - 0.5, n() - 0.5, n() - 0.5);
+            let (r1, r2) = (on_surface(dir(&mut next)), on_surface(dir(&mut next)));
+            let third = on_surface(dir(&mut next));
+            let vs = unit(&(r2 - r1).cross(&(third - r1)));
+            let vs4 = -vs.dot(&r1);
+            let factor = 10.0 + 90.0 * next();
+            let far = case % 2 == 1;
+            let (length, points) = surface_polyline(&r1, &r2, &a, &vs, vs4, far, factor);
+            let (expected, expected_points) = one_by_one(&r1, &r2, &a, &vs, vs4, far, factor);
+            let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+            assert!(same(length, expected), "{length} vs {expected}");
+            assert_eq!(points.len(), expected_points.len());
+            for (p, q) in points.iter().zip(&expected_points) {
+                assert!((0..3).all(|k| same(p[k], q[k])), "{p:?} vs {q:?}");
+            }
+            compared += usize::from(points.len() > 10);
+        }
+        assert!(compared > 1000, "{compared}");
     }
 
     #[test]
