@@ -18,6 +18,32 @@ use std::arch::x86_64::*;
 
 use super::{Block, NUM_FAN_SAMPLES, ROUNDOFF_ERROR, SAMPLES, V3};
 
+/// The fan's sample fractions `i / 300` for the lanes `i = 1..`, the lanes past the last
+/// sample repeating it (as `consecutive`): OpenSim's divisions, done once (Rust evaluates
+/// floating-point arithmetic in constants with the same IEEE operations as at run time).
+const FRACTIONS: [f64; 304] = {
+    let mut s = [0.0; 304];
+    let mut l = 0;
+    while l < s.len() {
+        let i = if l + 1 < SAMPLES { l + 1 } else { SAMPLES };
+        s[l] = i as f64 / NUM_FAN_SAMPLES as f64;
+        l += 1;
+    }
+    s
+};
+
+/// Eight lanes of `x` (at least eight long).
+#[target_feature(enable = "avx512f")]
+#[inline]
+fn load(x: &[f64]) -> __m512d {
+    assert!(x.len() >= 8);
+    // SAFETY: eight readable f64 (checked above); `loadu` needs no alignment.
+    #[allow(unsafe_code)]
+    unsafe {
+        _mm512_loadu_pd(x.as_ptr())
+    }
+}
+
 /// Eight lanes into `x` (at least eight long).
 #[target_feature(enable = "avx512f")]
 #[inline]
@@ -55,11 +81,8 @@ fn run<const N: usize, const V: usize>(
     let mut t = [zero; V];
     let mut w2 = [[zero; V]; 3]; // a2u2, b2v2, c2w2
     let mut special_bits = 0;
-    let iota = _mm512_set_pd(8.0, 7.0, 6.0, 5.0, 4.0, 3.0, 2.0, 1.0);
     for v in 0..V {
-        // The sample indices as f64 (small integers: exact), capped at the last sample.
-        let index = _mm512_min_pd(add(set((first + 8 * v) as f64), iota), set(SAMPLES as f64));
-        let s = div(index, set(NUM_FAN_SAMPLES as f64));
+        let s = load(&FRACTIONS[first + 8 * v..]);
         for k in 0..3 {
             p[k][v] = add(set(r1[k]), mul(s, set(r1r2[k])));
         }
@@ -69,8 +92,14 @@ fn run<const N: usize, const V: usize>(
         let (x, yy, z) = (div(u, set(a[0])), div(y, set(a[1])), div(w, set(a[2])));
         let level = add(add(mul(x, x), mul(yy, yy)), mul(z, z));
         let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(level, set(1.0));
-        let norm = _mm512_sqrt_pd(add(add(mul(u, u), mul(y, y)), mul(w, w)));
-        t[v] = _mm512_mask_blend_pd(inside, mul(a_max, norm), zero);
+        // Samples on the chord lie inside but for rounding at its ends: the square root only
+        // where a lane is outside.
+        t[v] = if inside == 0xff {
+            zero
+        } else {
+            let norm = _mm512_sqrt_pd(add(add(mul(u, u), mul(y, y)), mul(w, w)));
+            _mm512_mask_blend_pd(inside, mul(a_max, norm), zero)
+        };
         for k in 0..3 {
             w2[k][v] = mul(mul(a2[k], p[k][v]), p[k][v]);
         }
