@@ -195,8 +195,10 @@ fn empty<const N: usize>() -> Block<N> {
     }
 }
 
-/// [`super::fan_sum`] with the blocks above: the same blocks of 32 and 16 samples, summed by
-/// the same [`Block::accumulate`].
+/// [`super::fan_sum`] with the blocks above: eight blocks of 32 samples and one of 48 lanes
+/// for the last 42 (one Newton loop fewer than the portable code's tail of 16 after nine of
+/// 32; each sample's steps are its own either way), summed in sample order by the same
+/// [`Block::accumulate`].
 ///
 /// Calling it is `unsafe` outside AVX-512F code: the CPU must have AVX-512F
 /// (`is_x86_feature_detected!("avx512f")`).
@@ -206,7 +208,8 @@ pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
     let mut sum = V3::zeros();
     let mut first = 0;
     let mut b = empty::<32>();
-    while first + 32 <= SAMPLES {
+    while first + 32 + 42 <= SAMPLES {
+        // the last 42 samples left for the block of 48
         let flags = run::<32, 4>(a, r1, r1r2, first, &mut b);
         if flags == (u64::from(u32::MAX), 0) {
             accumulate_regular(&b, 32, &mut last, &mut sum);
@@ -215,10 +218,10 @@ pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
         }
         first += 32;
     }
-    let mut b = empty::<16>();
+    let mut b = empty::<48>();
     while first < SAMPLES {
-        let (converged, special) = run::<16, 2>(a, r1, r1r2, first, &mut b);
-        let count = 16.min(SAMPLES - first);
+        let (converged, special) = run::<48, 6>(a, r1, r1r2, first, &mut b);
+        let count = 48.min(SAMPLES - first);
         let lanes = (1 << count) - 1;
         if converged & lanes == lanes && special & lanes == 0 {
             accumulate_regular(&b, count, &mut last, &mut sum);
@@ -226,7 +229,7 @@ pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
             with_flags(&mut b, (converged, special))
                 .accumulate(a, r1, r1r2, first, &mut last, &mut sum);
         }
-        first += 16;
+        first += 48;
     }
     sum
 }
