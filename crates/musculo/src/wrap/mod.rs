@@ -34,7 +34,9 @@
 //!   end point). The wrapped length is that of a polyline of at most 499 chords of about 1 mm on
 //!   the plane section (`CalcDistanceOnEllipsoid`): OpenSim's number, not the geodesic. The
 //!   fan's closest points are computed 32 at a time with OpenSim's operations lane by lane, the
-//!   same numbers bit for bit (`fan.rs`); [`FanSampling::Subsampled`] takes fewer of them, an
+//!   same numbers bit for bit (`fan.rs`, hand-written for AVX-512F in `fan/avx512.rs` where the
+//!   CPU has it; the axial technique's three closest points likewise side by side in AVX lanes,
+//!   `ellipsoid/axial.rs`); [`FanSampling::Subsampled`] takes fewer of them, an
 //!   option that is not OpenSim's numbers to rounding.
 //!
 //! `WrapTorus` is not implemented (its closest point on the torus circle comes from MINPACK's
