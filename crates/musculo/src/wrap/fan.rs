@@ -14,9 +14,10 @@
 //! loop **bit for bit**, whatever the instruction set. [`pulp`] (faer's SIMD layer) picks the
 //! widest instruction set of the machine at run time (AVX2 on x86-64 where present), which is
 //! safe code here; on a CPU with AVX-512F the same blocks written with `std::arch` for it run
-//! instead ([`avx512`], which says why they are hand-written). The rare samples that OpenSim treats otherwise keep its scalar path: a sample
-//! on a coordinate plane (the ellipse of that section) and a sample whose 64 steps do not
-//! converge (OpenSim then keeps the previous sample's point in its reused output slot).
+//! instead ([`avx512`], which says why they are hand-written). The rare samples that OpenSim
+//! treats otherwise keep its scalar path: a sample on a coordinate plane (the ellipse of that
+//! section) and a sample whose 64 steps do not converge (OpenSim then keeps the previous
+//! sample's point in its reused output slot).
 //!
 //! [`fan_sum_subsampled`] is the faster option of [`super::FanSampling::Subsampled`]: OpenSim's
 //! closest points at every `stride`-th sample and wherever OpenSim's own point may be further

@@ -6,13 +6,14 @@
 //! machine. This module is the fan's alone; nothing else changes instruction set.
 //!
 //! Bit for bit the portable blocks: each lane takes the same IEEE operations in the same order
-//! as [`Block::run`] (written out below operation by operation, left to right as Rust evaluates
-//! them); no fused multiply-add (`_mm512_fmadd_pd` is never called, and LLVM does not contract
-//! the separate `_mm512_mul_pd` and `_mm512_add_pd`); the divisions and square roots are
-//! `_mm512_div_pd` / `_mm512_maskz_div_pd` (`vdivpd`) and `_mm512_sqrt_pd` (`vsqrtpd`), correctly
-//! rounded as IEEE 754 requires, not the approximations `_mm512_rcp14_pd` / `_mm512_rsqrt14_pd`;
-//! comparisons are ordered (`_CMP_LT_OQ`, `_CMP_LE_OQ`: false on NaN, as Rust's `<` and `<=`).
-//! The unit tests of the parent module compare the result with the portable blocks bit for bit.
+//! as the portable [`block`](super::block) (written out below operation by operation, left to
+//! right as Rust evaluates them); no fused multiply-add (`_mm512_fmadd_pd` is never called, and
+//! LLVM does not contract the separate `_mm512_mul_pd` and `_mm512_add_pd`); the divisions and
+//! square roots are `_mm512_div_pd` / `_mm512_maskz_div_pd` (`vdivpd`) and `_mm512_sqrt_pd`
+//! (`vsqrtpd`), correctly rounded as IEEE 754 requires, not the approximations
+//! `_mm512_rcp14_pd` / `_mm512_rsqrt14_pd`; comparisons are ordered (`_CMP_LT_OQ`,
+//! `_CMP_LE_OQ`, `_CMP_GT_OQ`: false on NaN, as Rust's `<`, `<=` and `>`). The unit tests of the
+//! parent module compare the result with the portable blocks bit for bit.
 
 use std::arch::x86_64::*;
 
@@ -56,10 +57,11 @@ fn store(x: &mut [f64], v: __m512d) {
     }
 }
 
-/// [`Block::run`] for the samples `first + 1 ..= first + N` (past the last sample, the last
-/// one repeated, as `consecutive`), `V = N / 8` registers at a time, into `out`'s closest
-/// points, unit vectors and `t`. Returns the lanes' masks (bit `l` for lane `l`): converged and
-/// special, which [`with_flags`] writes into `out` where [`Block::accumulate`] needs them.
+/// The portable [`block`](super::block) for the samples `first + 1 ..= first + N` (past the
+/// last sample, the last one repeated, as `consecutive`), `V = N / 8` registers at a time, into
+/// `out`'s closest points, unit vectors and `t`. Returns the lanes' masks (bit `l` for lane
+/// `l`): converged and special, which [`with_flags`] writes into `out` where
+/// [`Block::accumulate`] needs them.
 #[target_feature(enable = "avx512f")]
 #[inline]
 fn run<const N: usize, const V: usize>(
