@@ -83,6 +83,7 @@ fn run<const N: usize, const V: usize>(
     let mut t = [zero; V];
     let mut w2 = [[zero; V]; 3]; // a2u2, b2v2, c2w2
     let mut special_bits = 0;
+    let mut all_inside = true;
     for v in 0..V {
         let s = load(&FRACTIONS[first + 8 * v..]);
         for k in 0..3 {
@@ -96,6 +97,7 @@ fn run<const N: usize, const V: usize>(
         let inside = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(level, set(1.0));
         // Samples on the chord lie inside but for rounding at its ends: the square root only
         // where a lane is outside.
+        all_inside &= inside == 0xff;
         t[v] = if inside == 0xff {
             zero
         } else {
@@ -108,7 +110,40 @@ fn run<const N: usize, const V: usize>(
     }
 
     let mut converged: [__mmask8; V] = [0; V];
-    for _ in 0..64 {
+    let mut steps = 0..64;
+    if all_inside {
+        // Every lane starts at t = 0, where t + a^2 is a^2 exactly: the first step's products
+        // that do not depend on the lane are computed once (the same operations on the same
+        // values as below), then the loop goes on from the second step.
+        let [pp, q, r] = a2s;
+        let (p2, q2, r2) = (pp * pp, q * q, r * r);
+        let p2q2r2 = p2 * q2 * r2;
+        let (pq, pr, qr) = (pp * q, pp * r, q * r);
+        let pqr = pq * r;
+        let lead = pqr * (qr + pr + pq);
+        let (qpr, ppr, ppq) = (q + r, pp + r, pp + q);
+        let mut f = [zero; V];
+        let mut all = true;
+        for v in 0..V {
+            let f0 = sub(set(p2q2r2), mul(mul(w2[0][v], set(q2)), set(r2)));
+            let f1 = sub(f0, mul(mul(w2[1][v], set(p2)), set(r2)));
+            f[v] = sub(f1, mul(mul(w2[2][v], set(p2)), set(q2)));
+            converged[v] |= _mm512_cmp_pd_mask::<_CMP_LT_OQ>(_mm512_abs_pd(f[v]), set(1e-9));
+            all &= converged[v] == 0xff;
+        }
+        steps = if all { 64..64 } else { 1..64 };
+        if !all {
+            for v in 0..V {
+                let g0 = sub(set(lead), mul(mul(w2[0][v], set(qr)), set(qpr)));
+                let g1 = sub(g0, mul(mul(w2[1][v], set(pr)), set(ppr)));
+                let g2 = sub(g1, mul(mul(w2[2][v], set(pq)), set(ppq)));
+                let fp = mul(set(2.0), g2);
+                let next = sub(t[v], div(f[v], fp));
+                t[v] = _mm512_mask_blend_pd(converged[v], next, t[v]);
+            }
+        }
+    }
+    for _ in steps {
         let mut f = [zero; V];
         let mut all = true;
         for v in 0..V {
