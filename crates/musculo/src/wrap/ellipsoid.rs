@@ -7,12 +7,15 @@ use std::f64::consts::PI;
 
 use nalgebra::{Matrix4, Vector3, Vector4};
 
-use super::math::{ROUNDOFF_ERROR, dsign, unit};
+use super::math::{ROUNDOFF_ERROR, div_pairs, dsign, unit};
 use super::{
     FanSampling, Quadrant, SurfacePoints, WrapError, WrapMethod, WrapOptions, WrapPath, WrapResult,
 };
 
 type V3 = Vector3<f64>;
+
+#[cfg(target_arch = "x86_64")]
+mod axial;
 
 /// Below this axis alignment the wrapping plane comes from the fan alone.
 const MU_BLEND_MIN: f64 = 0.7073;
@@ -201,12 +204,11 @@ impl WrapEllipsoid {
         let mut mu = unit(p1p2).abs();
         let mut t = [0.0; 3];
         let mut sv = [V3::zeros(); 3];
-        let mut axial_c1 = [V3::repeat(f64::NAN); 3];
         for i in 0..3 {
             t[i] = -r1[i] / r1r2[i];
             sv[i] = r1 + t[i] * r1r2;
-            axial_c1[i] = closest_point(a, &sv[i], Some(i)).unwrap_or(axial_c1[i]);
         }
+        let axial_c1 = axial_closest_points(a, &sv);
         let mut best = 0;
         for i in 1..3 {
             if mu[i] > mu[best] {
@@ -280,11 +282,20 @@ struct WrappingPoint {
 
 /// Residuals of the tangent-point equations at `r` with tangent-plane offset `d`: in the
 /// wrapping plane, on the surface, the tangent plane through `r` and through `p`.
+///
+/// Its six divisions (`r / a^2` for the normal, `r / a` for the level) go two at a time
+/// ([`div_pairs`]), the same quotients as `2.0 * r.component_div(&a.component_mul(a))` and
+/// `r.component_div(a)`.
 fn residuals(r: &V3, d: f64, p: &V3, a: &V3, vs: &V3, vs4: f64) -> Vector4<f64> {
-    let nr = 2.0 * r.component_div(&a.component_mul(a));
+    let a2 = a.component_mul(a);
+    let q = div_pairs(
+        [r[0], r[1], r[2], r[0], r[1], r[2]],
+        [a2[0], a2[1], a2[2], a[0], a[1], a[2]],
+    );
+    let nr = 2.0 * V3::new(q[0], q[1], q[2]);
     Vector4::new(
         vs.dot(r) + vs4,
-        r.component_div(a).norm_squared() - 1.0,
+        V3::new(q[3], q[4], q[5]).norm_squared() - 1.0,
         nr.dot(r) + d,
         nr.dot(p) + d,
     )
@@ -309,11 +320,21 @@ fn tangent_point(pe: f64, r: &mut V3, p: &V3, a: &V3, vs: &V3, vs4: f64) {
         nit += 1;
         // dedth[i][j]: derivative of residual j with respect to unknown i (r then d).
         let mut dedth = Matrix4::zeros();
+        // 2 r / a^2, 2 (2 r) / a^2 and 2 p / a^2, the divisions two at a time.
+        let (r2, r4, p2) = (2.0 * *r, 2.0 * (2.0 * *r), 2.0 * p);
+        let q = div_pairs(
+            [
+                r2[0], r2[1], r2[2], r4[0], r4[1], r4[2], p2[0], p2[1], p2[2],
+            ],
+            [
+                a2[0], a2[1], a2[2], a2[0], a2[1], a2[2], a2[0], a2[1], a2[2],
+            ],
+        );
         for i in 0..3 {
             dedth[(i, 0)] = vs[i];
-            dedth[(i, 1)] = 2.0 * r[i] / a2[i];
-            dedth[(i, 2)] = 2.0 * (2.0 * r[i]) / a2[i];
-            dedth[(i, 3)] = 2.0 * p[i] / a2[i];
+            dedth[(i, 1)] = q[i];
+            dedth[(i, 2)] = q[3 + i];
+            dedth[(i, 3)] = q[6 + i];
         }
         dedth[(3, 2)] = 1.0;
         dedth[(3, 3)] = 1.0;
@@ -407,18 +428,36 @@ fn surface_polyline(
 
     let mut points = Vec::with_capacity(segments + 1);
     points.push(*r1);
-    for i in 1..segments {
+    // The sines and cosines first (calls into the C library), then the points from them in a
+    // loop without calls, which the compiler may vectorise (the same operations per point).
+    points.extend((1..segments).map(|i| {
         let (s, c) = (i as f64 * dphi).sin_cos();
+        V3::new(s, c, 0.0)
+    }));
+    for point in &mut points[1..] {
+        let (s, c) = (point[0], point[1]);
         let ray = c * ar1 + s * vsy;
         let f1 = ray.component_div(a);
         let aa = f1.dot(&f1);
         let bb = 2.0 * f1.dot(&f2);
         let mu = (-bb + (bb * bb - 4.0 * aa * cc).sqrt()) / (2.0 * aa);
-        points.push(a0 + mu * ray);
+        *point = a0 + mu * ray;
     }
     points.push(*r2);
     let length = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
     (length, points)
+}
+
+/// `closest_point(a, &sv[i], Some(i))` for the three axes (always a point): side by side in
+/// AVX lanes where the CPU has AVX ([`axial`], the same points bit for bit), else one by one.
+fn axial_closest_points(a: &V3, sv: &[V3; 3]) -> [V3; 3] {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { axial::axial_closest_points(a, sv) };
+    }
+    std::array::from_fn(|i| closest_point(a, &sv[i], Some(i)).unwrap_or(V3::repeat(f64::NAN)))
 }
 
 /// The point of the ellipsoid with semi-axes `a` closest to `p` (Eberly, Graphics Gems IV, as
@@ -528,4 +567,155 @@ fn closest_point_on_ellipse(a: f64, b: f64, u: f64, v: f64) -> (f64, f64) {
         t -= f / fp;
     }
     (a2 * u / p, b2 * v / q)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_axial_closest_points_in_lanes_are_the_scalar_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this machine: nothing to compare");
+            return;
+        }
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let same = |x: &V3, y: &V3| {
+            (0..3).all(|k| x[k].to_bits() == y[k].to_bits() || (x[k].is_nan() && y[k].is_nan()))
+        };
+        for case in 0..20_000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            // Points inside and outside, some on an axis of their section (OpenSim's special
+            // cases), some not finite.
+            let mut sv: [V3; 3] = std::array::from_fn(|_| {
+                V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * (1.0 + 4.0 * next())
+            });
+            match case % 10 {
+                0 => sv[case % 3][(case / 3) % 3] = 0.0,
+                1 => sv[case % 3][(case / 3) % 3] = 1e-14,
+                2 => sv[1][0] = f64::NAN,
+                3 => sv[2][1] = f64::INFINITY,
+                _ => {}
+            }
+            let lanes = axial_closest_points(&a, &sv);
+            for i in 0..3 {
+                let scalar = closest_point(&a, &sv[i], Some(i)).unwrap();
+                assert!(
+                    same(&lanes[i], &scalar),
+                    "a {a:?} sv {:?} axis {i}: {:?} vs {scalar:?}",
+                    sv[i],
+                    lanes[i]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_surface_polyline_is_the_point_by_point_loop_bit_for_bit() {
+        // OpenSim's loop, each point from its own sine and cosine, against the split loops.
+        let one_by_one = |r1: &V3, r2: &V3, a: &V3, vs: &V3, vs4: f64, far: bool, factor: f64| {
+            let segments =
+                (((r1 - r2).norm() / factor / SEGMENT_LENGTH) as usize).min(MAX_SEGMENTS);
+            let imax = (0..3).fold(0, |m, i| if vs[i].abs() > vs[m].abs() { i } else { m });
+            let mut u = V3::zeros();
+            u[imax] = 1.0;
+            let a0 = u * (-vs4 / vs.dot(&u));
+            let (ar1, ar2) = (unit(&(r1 - a0)), unit(&(r2 - a0)));
+            let phi0 = ar1.dot(&ar2).acos();
+            let dphi = if far {
+                -(2.0 * PI - phi0) / segments as f64
+            } else {
+                phi0 / segments as f64
+            };
+            let vsy = unit(&ar1.cross(&ar2)).cross(&ar1);
+            let f2 = a0.component_div(a);
+            let cc = f2.dot(&f2) - 1.0;
+            let mut points = vec![*r1];
+            for i in 1..segments {
+                let (s, c) = (i as f64 * dphi).sin_cos();
+                let ray = c * ar1 + s * vsy;
+                let f1 = ray.component_div(a);
+                let aa = f1.dot(&f1);
+                let bb = 2.0 * f1.dot(&f2);
+                let mu = (-bb + (bb * bb - 4.0 * aa * cc).sqrt()) / (2.0 * aa);
+                points.push(a0 + mu * ray);
+            }
+            points.push(*r2);
+            let length: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+            (length, points)
+        };
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut compared = 0;
+        for case in 0..2000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            let a = a * (3.0 / a.sum());
+            // Two surface points and the plane through them and a third one.
+            let on_surface = |v: V3| v.component_mul(&a) / v.norm();
+            let dir = |n: &mut dyn FnMut() -> f64| V3::new(n() - 0.5, n() - 0.5, n() - 0.5);
+            let (r1, r2) = (on_surface(dir(&mut next)), on_surface(dir(&mut next)));
+            let third = on_surface(dir(&mut next));
+            let vs = unit(&(r2 - r1).cross(&(third - r1)));
+            let vs4 = -vs.dot(&r1);
+            let factor = 10.0 + 90.0 * next();
+            let far = case % 2 == 1;
+            let (length, points) = surface_polyline(&r1, &r2, &a, &vs, vs4, far, factor);
+            let (expected, expected_points) = one_by_one(&r1, &r2, &a, &vs, vs4, far, factor);
+            let same = |x: f64, y: f64| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan());
+            assert!(same(length, expected), "{length} vs {expected}");
+            assert_eq!(points.len(), expected_points.len());
+            for (p, q) in points.iter().zip(&expected_points) {
+                assert!((0..3).all(|k| same(p[k], q[k])), "{p:?} vs {q:?}");
+            }
+            compared += usize::from(points.len() > 10);
+        }
+        assert!(compared > 1000, "{compared}");
+    }
+
+    #[test]
+    fn residuals_with_paired_divisions_are_nalgebras_bit_for_bit() {
+        // The residuals as written with nalgebra's component-wise divisions, against the
+        // paired ones, at random points near random ellipsoids (scaled units).
+        let nalgebra = |r: &V3, d: f64, p: &V3, a: &V3, vs: &V3, vs4: f64| {
+            let nr = 2.0 * r.component_div(&a.component_mul(a));
+            Vector4::new(
+                vs.dot(r) + vs4,
+                r.component_div(a).norm_squared() - 1.0,
+                nr.dot(r) + d,
+                nr.dot(p) + d,
+            )
+        };
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..20_000 {
+            let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
+            let r = V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 4.0;
+            let p = V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 8.0;
+            let vs = unit(&V3::new(next() - 0.5, next() - 0.5, next() - 0.5));
+            let (d, vs4) = (next() - 0.5, next() - 0.5);
+            let x = residuals(&r, d, &p, &a, &vs, vs4);
+            let y = nalgebra(&r, d, &p, &a, &vs, vs4);
+            assert!(
+                (0..4).all(|i| x[i].to_bits() == y[i].to_bits()),
+                "{x:?} vs {y:?}"
+            );
+        }
+    }
 }

@@ -13,9 +13,11 @@
 //! each unit vector and the sum (still added in sample order) are those of the sample-by-sample
 //! loop **bit for bit**, whatever the instruction set. [`pulp`] (faer's SIMD layer) picks the
 //! widest instruction set of the machine at run time (AVX2 on x86-64 where present), which is
-//! safe code here. The rare samples that OpenSim treats otherwise keep its scalar path: a sample
-//! on a coordinate plane (the ellipse of that section) and a sample whose 64 steps do not
-//! converge (OpenSim then keeps the previous sample's point in its reused output slot).
+//! safe code here; on a CPU with AVX-512F the same blocks written with `std::arch` for it run
+//! instead ([`avx512`], which says why they are hand-written). The rare samples that OpenSim
+//! treats otherwise keep its scalar path: a sample on a coordinate plane (the ellipse of that
+//! section) and a sample whose 64 steps do not converge (OpenSim then keeps the previous
+//! sample's point in its reused output slot).
 //!
 //! [`fan_sum_subsampled`] is the faster option of [`super::FanSampling::Subsampled`]: OpenSim's
 //! closest points at every `stride`-th sample and wherever OpenSim's own point may be further
@@ -27,6 +29,9 @@ use nalgebra::Vector3;
 
 use super::ellipsoid::{NUM_FAN_SAMPLES, closest_point};
 use super::math::{ROUNDOFF_ERROR, unit};
+
+#[cfg(target_arch = "x86_64")]
+mod avx512;
 
 type V3 = Vector3<f64>;
 
@@ -41,7 +46,17 @@ const SAMPLES: usize = NUM_FAN_SAMPLES - 2;
 /// its closest point on the ellipsoid with semi-axes `a` (scaled units, as OpenSim's
 /// `calcWrappingPlane`), where a sample without a converged point reuses the last one that had
 /// one (`init` before any).
+///
+/// On a CPU with AVX-512F the blocks written for it in [`avx512`] run, else pulp's choice of
+/// instruction set (AVX2 where present) for the portable blocks below: the same numbers bit
+/// for bit either way.
 pub(super) fn fan_sum(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> V3 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx512f") {
+        // SAFETY: the CPU has AVX-512F, checked just above.
+        #[allow(unsafe_code)]
+        return unsafe { avx512::fan_sum(a, r1, r1r2, init) };
+    }
     pulp::Arch::new().dispatch(Fan { a, r1, r1r2, init })
 }
 
@@ -638,6 +653,96 @@ mod tests {
         assert!(worst_of[0] < worst_of[2]);
     }
 
+    type FanFn = fn(&V3, &V3, &V3, V3) -> V3;
+
+    /// The fan's implementations this machine can run: AVX-512F (where present), pulp's choice
+    /// (AVX2 where present) and pulp's scalar fallback.
+    fn fan_ways() -> Vec<(&'static str, FanFn)> {
+        let mut out: Vec<(&'static str, FanFn)> = vec![
+            ("pulp", |a, r1, r1r2, init| {
+                pulp::Arch::new().dispatch(Fan { a, r1, r1r2, init })
+            }),
+            ("scalar", |a, r1, r1r2, init| {
+                pulp::WithSimd::with_simd(Fan { a, r1, r1r2, init }, pulp::Scalar)
+            }),
+        ];
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            out.push(("avx512", |a, r1, r1r2, init| {
+                // SAFETY: the CPU has AVX-512F, checked before this function is listed.
+                #[allow(unsafe_code)]
+                unsafe {
+                    avx512::fan_sum(a, r1, r1r2, init)
+                }
+            }));
+        }
+        out
+    }
+
+    /// The fan through each of [`fan_ways`].
+    fn fan_sum_every_way(a: &V3, r1: &V3, r1r2: &V3, init: V3) -> Vec<(&'static str, V3)> {
+        fan_ways()
+            .into_iter()
+            .map(|(name, f)| (name, f(a, r1, r1r2, init)))
+            .collect()
+    }
+
+    #[test]
+    fn the_avx512_blocks_equal_the_scalar_ones_bit_for_bit() {
+        #[cfg(target_arch = "x86_64")]
+        let avx512 = std::arch::is_x86_feature_detected!("avx512f");
+        #[cfg(not(target_arch = "x86_64"))]
+        let avx512 = false;
+        if !avx512 {
+            eprintln!("no AVX-512F on this machine: only pulp's paths compared");
+        }
+        // Random chords through random ellipsoids, and the same chords moved to start a little
+        // outside and inside the surface (samples outside start Newton's method at
+        // `a_max |p|`), with a NaN or a finite `init` for OpenSim's reused slot.
+        let mut compared = 0;
+        for (k, (a, r1, r1r2)) in random_chords(3000).into_iter().enumerate() {
+            let scale = [1.0, 1.0 + 1e-3, 1.0 - 1e-3][k % 3];
+            let init = if k % 2 == 0 {
+                V3::repeat(f64::NAN)
+            } else {
+                V3::new(0.1, -0.2, 0.3)
+            };
+            let (r1, r1r2) = (r1 * scale, r1r2 * scale);
+            let one_by_one = fan_sum_one_by_one(&a, &r1, &r1r2, init);
+            let ways = fan_sum_every_way(&a, &r1, &r1r2, init);
+            assert_eq!(ways.len(), if avx512 { 3 } else { 2 });
+            for (name, x) in ways {
+                assert!(
+                    same_bits(&x, &one_by_one),
+                    "{name}: a {a:?} r1 {r1:?} r1r2 {r1r2:?}: {x:?} vs {one_by_one:?}"
+                );
+            }
+            compared += 1;
+        }
+        assert_eq!(compared, 3000);
+    }
+
+    /// Time per fan of each instruction set this machine has (a measurement, not a pass/fail
+    /// test): `cargo test --release -p arthro-musculo --lib time_per_fan -- --ignored
+    /// --nocapture`. The minimum over 50 rounds of 200 random chords.
+    #[test]
+    #[ignore = "a measurement, printed"]
+    fn time_per_fan() {
+        let chords = random_chords(200);
+        let init = V3::repeat(f64::NAN);
+        for (name, f) in fan_ways() {
+            let mut best = f64::INFINITY;
+            for _ in 0..50 {
+                let start = std::time::Instant::now();
+                for (a, r1, r1r2) in &chords {
+                    std::hint::black_box(f(a, r1, r1r2, init));
+                }
+                best = best.min(start.elapsed().as_secs_f64() / chords.len() as f64);
+            }
+            eprintln!("{name}: {:.2} us per fan", best * 1e6);
+        }
+    }
+
     #[test]
     fn samples_on_a_coordinate_plane_and_unconverged_ones_follow_opensim() {
         let a = V3::new(1.3, 0.9, 0.8);
@@ -647,17 +752,26 @@ mod tests {
         let init = V3::new(7.0, 8.0, 9.0);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         // A chord crossing the plane y = 0 at a sample (i = 150): one special sample.
         let r1 = V3::new(-0.5, -0.25, 0.1);
         let r1r2 = V3::new(1.0, 0.5, 0.1);
         assert_eq!((r1 + (150.0 / 300.0) * r1r2)[1], 0.0);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         // NaN samples never converge: each reuses `init`, as OpenSim's output slot, and the
         // direction to it (of NaN length) counts as zero.
         let r1 = V3::new(f64::NAN, 0.2, 0.1);
         let x = fan_sum(&a, &r1, &r1r2, init);
         assert!(same_bits(&x, &fan_sum_one_by_one(&a, &r1, &r1r2, init)));
+        for (name, y) in fan_sum_every_way(&a, &r1, &r1r2, init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
         assert_eq!(x, V3::zeros());
         let r1 = V3::new(0.3, 0.2, 0.1);
         let x = fan_sum(&a, &r1, &(r1 * 1e300), init);
@@ -665,5 +779,8 @@ mod tests {
             &x,
             &fan_sum_one_by_one(&a, &r1, &(r1 * 1e300), init)
         ));
+        for (name, y) in fan_sum_every_way(&a, &r1, &(r1 * 1e300), init) {
+            assert!(same_bits(&x, &y), "{name}: {x:?} vs {y:?}");
+        }
     }
 }
