@@ -193,6 +193,38 @@ fn cylinder_on_a_path_with_two_wraps_matches_opensim_within_1e_6_m() {
     );
 }
 
+/// OpenSim 4.6's far-side branch of `WrapSphere::wrapLine`: with a quadrant constraint that
+/// sends the path the far way round, OpenSim sets the surface length to `-r (2 pi - theta)`, and
+/// the path's total length comes out negative. arthro keeps that number (its `wrap_line` docs
+/// say so); the reference is OpenSim's own, printed by `scripts/sphere_far_side_reference.py`
+/// for the case proptest found in `tests/wrap_properties.rs`.
+#[test]
+fn sphere_far_side_wrap_is_opensims_negative_length() {
+    const OPENSIM_LENGTH_M: f64 = -0.07015757931066055;
+    let p1 = Vector3::new(
+        -0.015901980117925013,
+        0.0019287100113390687,
+        -0.026702985364955988,
+    );
+    let p2 = Vector3::new(
+        0.015901980117925013,
+        0.034198543063157436,
+        0.007945266737321804,
+    );
+    let result = WrapSphere::new(0.03)
+        .unwrap()
+        .wrap_line(&p1, &p2, Quadrant::NegY);
+    let WrapResult::Wrapped(w) = &result else {
+        panic!("OpenSim wraps this path: {result:?}");
+    };
+    assert!(w.surface_length < 0.0, "{w:?}");
+    let length = w.total_length(&p1, &p2);
+    assert!(
+        (length - OPENSIM_LENGTH_M).abs() <= 1e-12,
+        "arthro {length} m, OpenSim 4.6 {OPENSIM_LENGTH_M} m"
+    );
+}
+
 #[test]
 fn sphere_matches_opensim_within_1e_6_m() {
     let cases = read_cases("sphere");

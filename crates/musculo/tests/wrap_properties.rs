@@ -1,5 +1,6 @@
 //! Properties of the wrap geometry that hold whatever OpenSim's numbers are: a wrapped path is
-//! never shorter than the straight line, swapping the end points gives the same path backwards,
+//! never shorter than the straight line (but for the sphere's far-side branch, where OpenSim's
+//! length is negative), swapping the end points gives the same path backwards,
 //! and the length is continuous where a wrap engages.
 
 use arthro_musculo::wrap::{
@@ -66,7 +67,12 @@ proptest! {
         let cyl = cylinder().wrap_line(&p1, &p2, QUADRANTS[q], TANGENCIES[t]);
         prop_assert!(total(&cyl, &p1, &p2) >= straight - 1e-12, "cylinder {cyl:?}");
         let sph = sphere().wrap_line(&p1, &p2, QUADRANTS[q]);
-        prop_assert!(total(&sph, &p1, &p2) >= straight - 1e-12, "sphere {sph:?}");
+        // OpenSim's far-side branch: a quadrant-constrained wrap the far way round has a
+        // negative surface length, as OpenSim 4.6 computes it (`tests/wrap_opensim.rs`,
+        // `sphere_far_side_wrap_is_opensims_negative_length`); only there may the bound fail.
+        let far_side = matches!(&sph, WrapResult::Wrapped(w) if w.surface_length < 0.0);
+        prop_assert!(!far_side || q != 0, "an unconstrained sphere went the far way: {sph:?}");
+        prop_assert!(far_side || total(&sph, &p1, &p2) >= straight - 1e-12, "sphere {sph:?}");
         let ell = ellipsoid().wrap_line(&p1, &p2, QUADRANTS[q], METHODS[m]);
         let l = total(&ell, &p1, &p2);
         // NaN: OpenSim's polyline fails for grazing planes (documented on `wrap_line`).

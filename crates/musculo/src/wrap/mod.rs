@@ -56,7 +56,8 @@
 //!   *signed* angle, so it can exceed a full turn; with a quadrant the cylinder's path can also
 //!   differ when `p1` and `p2` are swapped (the candidate pair is chosen from `p1`'s side);
 //! - OpenSim's sphere code gives a far-side wrap (quadrant-constrained, more than half a great
-//!   circle) a negative `surface_length`; kept, though no reference or property case reached it;
+//!   circle) a negative `surface_length` (and the path a negative length), kept: checked against
+//!   OpenSim 4.6 on the case proptest found (`tests/wrap_opensim.rs`);
 //! - an ellipsoid wrap whose plane grazes the surface has a NaN `surface_length`;
 //! - the ellipsoid's length jumps (by millimetres) where its wrapping plane flips, for lines
 //!   passing close to the centre.

@@ -42,8 +42,8 @@ impl WrapSphere {
     /// Two OpenSim behaviours are kept so that the numbers agree: an unconstrained wrap is never
     /// `mandatory` (OpenSim returns `wrapped` for it), and a quadrant-constrained wrap that goes
     /// the far way round (more than half a great circle) has a *negative* `surface_length`,
-    /// `-r (2 pi - theta)`, as OpenSim computes it (no reference or property case reached that
-    /// branch). A line through the centre (within 1e-5 of
+    /// `-r (2 pi - theta)`, as OpenSim computes it (so that the path's length can be negative:
+    /// OpenSim 4.6 gives -0.0702 m for the case of `tests/wrap_opensim.rs`, and so does this). A line through the centre (within 1e-5 of
     /// the direction to `p2`), where OpenSim reuses the previous call's tangent points, is
     /// `NoWrap` here.
     pub fn wrap_line(&self, p1: &V3, p2: &V3, quadrant: Quadrant) -> WrapResult {
