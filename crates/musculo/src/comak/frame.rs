@@ -169,9 +169,20 @@ impl ComakProblem<'_> {
             }
             // First-order optimality at x, with least-squares multipliers on the variables
             // off their bounds (independent of the subproblem's step and proximal term).
-            let (kkt, _) = super::kkt_residual(&grad, &jac, &xv, &lo, &hi);
+            let (mut kkt, _) = super::kkt_residual(&grad, &jac, &xv, &lo, &hi);
             let prim = r[..np].iter().fold(0.0f64, |a, v| a.max(v.abs()));
             let sec = r[np..].iter().fold(0.0f64, |a, v| a.max(v.abs()));
+            // At a kink of the contact wrench (a layer element at its contact boundary) the
+            // one-sided residual cannot vanish: the residual over the generalized Jacobian
+            // (`kink.rs`). Only evaluated where the one-sided residual fails and the forces
+            // balance, so that a frame it does not decide is solved as without it.
+            if kkt > self.options.optimality_tolerance
+                && prim <= self.options.force_tolerance
+                && sec <= self.options.force_tolerance
+                && let Some(v) = self.kink_residual(&st, &x, &grad, &jac, &xv, &lo, &hi, &caches)?
+            {
+                kkt = kkt.min(v);
+            }
             let converged = prim <= self.options.force_tolerance
                 && sec <= self.options.force_tolerance
                 && kkt <= self.options.optimality_tolerance;

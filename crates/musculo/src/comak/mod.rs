@@ -84,6 +84,27 @@
 //! [`ComakOptions::optimality_tolerance`]; every frame reports both, its iterations and its
 //! largest reserve, converged or not.
 //!
+//! **At a kink of the contact wrench.** The residual is not differentiable where a layer
+//! element of a rigid-on-layer pair enters or leaves contact, and an optimum can sit exactly
+//! there: the subproblem's step (from the Jacobian of one side) takes the element across, the
+//! line search refuses it, and the iterate alternates between the two sides with the one-sided
+//! optimality residual of each side above the tolerance. There the first-order condition is
+//! Clarke's (Clarke 1983, *Optimization and Nonsmooth Analysis*, section 6.1): the projected
+//! gradient of the Lagrangian vanishes for some Jacobian of the segment between the one-sided
+//! Jacobians with the element in and out of contact. When the one-sided residual fails, the
+//! forces balance and exactly one element is within 1e-6 mm of zero depth, the residual is
+//! also measured over that segment (`kink.rs`: the solver's exact Jacobians 1e-7 mm either side
+//! of the boundary, 101 points of the segment) and the smaller of the two is the frame's
+//! optimality residual. Only a frame whose one-sided residual would have failed can be decided
+//! by it. Measured on the two walking frames of the tibial-slope study that stalled at the 25
+//! iterations without it (19 deg at 1.21 s, 17 deg at 1.79 s): one tibiofemoral element each at
+//! 3.8e-10 and -9.4e-9 mm depth, one-sided residuals 1.93e-3 / 4.1e-3 and 1.03e-3 / 1.39e-3 on
+//! the two sides, 4.9e-5 and 4.0e-5 over the segment; both now converge at iterations 9 and 10.
+//! Clarke stationarity is necessary for a local minimum, not sufficient; that the line search
+//! finds no decrease of `Phi` on either side (constant to seven digits) is the evidence of a
+//! minimum there. With more than one element at its boundary the one-sided residual alone is
+//! used.
+//!
 //! Why the default optimality tolerance is 1e-3 and not tighter: on the walking example, frames
 //! whose force residuals reach 1e-8 N see their optimality residual stall between 1e-4 and
 //! 3e-4, largest on the patellofemoral translation `pf_ty_r` while the patella is in light
@@ -111,6 +132,7 @@ mod contact_table;
 pub mod eval;
 mod frame;
 mod generalized;
+mod kink;
 mod qp;
 mod settle;
 
@@ -384,7 +406,9 @@ pub struct FrameSolution {
     /// First-order optimality residual: the projected gradient of the Lagrangian with
     /// least-squares multipliers, relative to the cost gradient's largest entry, the unknowns
     /// measured in activations, reserve controls, radians and (secondary translations)
-    /// millimetres; the value depends on those units.
+    /// millimetres; the value depends on those units. At a kink of the contact wrench (one
+    /// layer element at its contact boundary) the smaller of that and the residual over the
+    /// segment of one-sided Jacobians (the module documentation).
     pub kkt_residual: f64,
     /// Largest primary generalized-force residual, N or N m.
     pub primary_residual_max: f64,
