@@ -365,3 +365,75 @@ fn tka_recalibrated_passive_flexion_loads_both_condyles_slope_0() {
 fn tka_recalibrated_passive_flexion_loads_both_condyles_slope_7() {
     recalibrated_sweep(7.0);
 }
+
+/// The first walking frame (1.21 s) of the tibial-slope study's model at 19 deg slope (built
+/// and recalibrated as `reproductions tibial-slope` builds it: the 1 mm button, 2 % strain at
+/// full extension in at most 50 updates). Its optimum sits at a kink of the tibiofemoral
+/// contact wrench: before the optimality residual was measured over the generalized Jacobian
+/// there (`comak` module documentation), it stopped at the 25 iterations, the one-sided
+/// residual alternating between 1.93e-3 and 3.97e-3 on `knee_tz_r`. Checked: it converges in
+/// fewer than 25 iterations, and the tibiofemoral pair evaluated apart from the solver at the
+/// solution's pose has an element within 1e-6 mm of zero depth (measured: 3.8e-10 mm at the
+/// 25th iteration before, one element, no other within 1e-4 mm).
+#[test]
+fn tka_comak_walking_converges_at_a_contact_kink_at_19_deg_slope() {
+    use arthro_geometry::PatellarButtonParams;
+    use arthro_musculo::comak::{ComakInputs, ComakOptions, ComakProblem};
+    use arthro_musculo::comak_settings::ComakSettings;
+    use arthro_musculo::passive::{
+        GUO2024_RECALIBRATED, RecalibrationOptions, write_recalibrated_osim,
+    };
+    let (Some(lenhart), Some(cams), Some(data)) =
+        (common::lenhart_osim(), cams_dir(), common::lenhart_dir())
+    else {
+        return;
+    };
+    let native = read_model(&lenhart).unwrap();
+    let implant = TkaImplant::read_dir(&cams, PatellarButtonParams::typical()).unwrap();
+    let placement = TkaPlacement::from_native(&native, &implant)
+        .unwrap()
+        .with_tibial_slope(19f64.to_radians());
+    let dir = tempfile::tempdir().unwrap();
+    let built = build_tka_model(&lenhart, &implant, &placement, dir.path(), "tka.osim").unwrap();
+    let r = PassiveFlexion::new(
+        &read_model(&built.osim).unwrap(),
+        PassiveFlexionOptions::default(),
+    )
+    .unwrap()
+    .recalibrate(RecalibrationOptions {
+        target_strain: 0.02,
+        max_iterations: 50,
+        bundles: GUO2024_RECALIBRATED.iter().map(|s| s.to_string()).collect(),
+        ..RecalibrationOptions::default()
+    })
+    .unwrap();
+    assert!(r.converged);
+    let osim = dir.path().join("tka_recalibrated.osim");
+    write_recalibrated_osim(&built.osim, &osim, &r).unwrap();
+    let mut settings = ComakSettings::read(data.join("walking_tka_comak_settings.xml")).unwrap();
+    settings.model_file = osim;
+    settings.stop_time = 1.21;
+    let inputs = ComakInputs::read(&settings).unwrap();
+    let options = ComakOptions::from_settings(&settings);
+    assert_eq!(options.max_iterations, 25);
+    let mut problem = ComakProblem::new(&inputs, &settings, options).unwrap();
+    let (_, sols) = problem.run(|_, _, _| {}).unwrap();
+    assert_eq!(sols.len(), 1);
+    let s = &sols[0];
+    println!(
+        "t {:.2}: converged {} it {} kkt {:.2e}",
+        s.time, s.converged, s.iterations, s.kkt_residual
+    );
+    assert!(s.converged && s.kkt_residual <= 1e-3 && s.iterations < 25);
+    let model = &inputs.model;
+    let tf = ArticularContactModel::from_model(model, &s.contacts[0].name).unwrap();
+    let kin = arthro_musculo::Kinematics::new(model, &s.q).unwrap();
+    let f = tf.evaluate(&kin, &mut tf.new_cache()).unwrap();
+    let depth = &f.in_casting_frame.detail.rigid_on_layer().unwrap().depth;
+    let nearest = depth
+        .iter()
+        .filter(|d| d.is_finite())
+        .fold(f64::INFINITY, |m, d| m.min(d.abs()));
+    println!("tibiofemoral element nearest its contact boundary: |depth| {nearest:.2e} mm");
+    assert!(nearest <= 1e-6);
+}

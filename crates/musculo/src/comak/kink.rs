@@ -20,6 +20,9 @@ use super::{ComakProblem, Iterate};
 use crate::contact::ArticularContactCache;
 use crate::error::Result;
 
+/// Per contact pair, its layer element depths (mm), `None` for a cartilage pair.
+type Depths = Vec<Option<Vec<f64>>>;
+
 /// Largest `|depth|` (mm) of a layer element counted at its contact boundary. Measured at the
 /// two stalled walking frames of the tibial-slope study (19 deg at 1.21 s, 17 deg at 1.79 s):
 /// one tibiofemoral element each at 3.8e-10 and -9.4e-9 mm, no other within 1e-4 mm.
@@ -38,7 +41,7 @@ fn depths(
     st: &FrameState,
     s: &[f64],
     caches: &mut [ArticularContactCache],
-) -> Result<Vec<Option<Vec<f64>>>> {
+) -> Result<Depths> {
     let g = p.ev.geometry(st, s, caches, false)?;
     Ok(g.contact
         .iter()
@@ -60,7 +63,7 @@ impl ComakProblem<'_> {
         s: &[f64],
         a: &[f64],
         caches: &mut [ArticularContactCache],
-    ) -> Result<(DMatrix<f64>, Vec<Option<Vec<f64>>>)> {
+    ) -> Result<(DMatrix<f64>, Depths)> {
         let g = self.ev.geometry(st, s, caches, true)?;
         let mut js = self.ev.secondary_jacobian(st, s, a, &g)?;
         for (c, sc) in self.scale.iter().enumerate() {
@@ -153,7 +156,8 @@ impl ComakProblem<'_> {
             for (i, (da, db)) in a.iter().zip(b).enumerate() {
                 let (ia, ib) = (*da > 0.0, *db > 0.0);
                 let expected = q == p && i == e;
-                if (ia != ib) != expected || (expected && !(ia && !ib)) {
+                let consistent = if expected { ia && !ib } else { ia == ib };
+                if !consistent {
                     return Ok(None);
                 }
             }

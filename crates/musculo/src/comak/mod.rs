@@ -98,12 +98,14 @@
 //! optimality residual. Only a frame whose one-sided residual would have failed can be decided
 //! by it. Measured on the two walking frames of the tibial-slope study that stalled at the 25
 //! iterations without it (19 deg at 1.21 s, 17 deg at 1.79 s): one tibiofemoral element each at
-//! 3.8e-10 and -9.4e-9 mm depth, one-sided residuals 1.93e-3 / 4.1e-3 and 1.03e-3 / 1.39e-3 on
-//! the two sides, 4.9e-5 and 4.0e-5 over the segment; both now converge at iterations 9 and 10.
+//! 3.8e-10 and -9.4e-9 mm depth, one-sided residuals 1.93e-3 / 3.97e-3 and 1.38e-3 / 1.03e-3
+//! with the element in / out of contact, 4.9e-5 and 4.0e-5 over the segment; both now converge at iterations 9 and 10.
 //! Clarke stationarity is necessary for a local minimum, not sufficient; that the line search
 //! finds no decrease of `Phi` on either side (constant to seven digits) is the evidence of a
 //! minimum there. With more than one element at its boundary the one-sided residual alone is
-//! used.
+//! used, and so it is where the iterate does not land on the kink: in the same study at 19 deg,
+//! 2.29 s, a two-cycle across a tibiofemoral element at +4.4e-5 / -2.8e-5 mm depth (and a
+//! patellofemoral one at about +-7e-4 mm) stops at the 25 iterations with 2.9e-3.
 //!
 //! Why the default optimality tolerance is 1e-3 and not tighter: on the walking example, frames
 //! whose force residuals reach 1e-8 N see their optimality residual stall between 1e-4 and
