@@ -14,13 +14,12 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use arthro::geometry::PatellarButtonParams;
 use arthro::musculo::passive::{
     GUO2024_RECALIBRATED, PassiveFlexion, PassiveFlexionOptions, Recalibration,
     RecalibrationOptions, write_recalibrated_osim,
 };
 use arthro::musculo::read_model;
-use arthro::musculo::tka::{TkaGaps, TkaImplant, TkaPlacement, build_tka_model};
+use arthro::musculo::tka::{TkaGaps, TkaImplant, TkaPlacement, build_tka_model, default_button};
 use rayon::prelude::*;
 
 use super::BASELINE_SLOPE_DEG;
@@ -113,7 +112,7 @@ pub fn build(
     let clock = Instant::now();
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let model = read_model(native)?;
-    let implant = TkaImplant::read_dir(cams, PatellarButtonParams::typical())?;
+    let implant = TkaImplant::read_dir(cams, default_button())?;
     let placement = TkaPlacement::from_native(&model, &implant)?;
     let at = |s: f64| placement.with_tibial_slope(s.to_radians());
     // The models as built (lenhart2015's slack lengths), removed once recalibrated. Built one

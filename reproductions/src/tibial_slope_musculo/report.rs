@@ -125,19 +125,20 @@ fn model(b: &Batch, models: &Models, activities: &[Activity], p: &Provenance) ->
         updates.iter().copied().max().unwrap_or(0),
     );
     let _ = writeln!(r, "## Model\n");
-    let button = arthro::geometry::PatellarButtonParams::typical();
+    let button = arthro::musculo::tka::default_button();
     let _ = writeln!(
         r,
         "- The TKA version of lenhart2015 (arthro-musculo's `tka`, as `arthro model tka`): \
          the CAMS-Knee Innex femoral component on `femur_distal_r` and its inlay on \
          `tibia_proximal_r` (UHMWPE {:.0} MPa, {:.0} mm), a dome patellar button ({:.0} mm \
-         diameter, {:.0} mm thick) on `patella_r`, each rigid on a layer; the cruciate bundles \
+         diameter, {:.0} mm thick, meshed at {} mm: `tka::default_button`) on `patella_r`, each rigid on a layer; the cruciate bundles \
          removed (cruciate-sacrificing, as the paper's subject), {} ligament bundles kept; the \
          placement rule of `TkaPlacement::from_native`.",
         tka::UHMWPE_MODULUS_PA / 1e6,
         tka::INLAY_THICKNESS_M * 1000.0,
         button.diameter_mm,
         button.thickness_mm,
+        button.element_size_mm,
         n_bundles
     );
     let _ = writeln!(
