@@ -2,8 +2,8 @@
 //! slopes (-5, 7, 19 deg), the first ten COMAK frames of walking and of the squat. The outputs
 //! exist with the columns, the findings are all in `claims.csv` and the report, the
 //! loads point as they must (the femur presses on the inlay, the quadriceps pull, the patella
-//! is in contact), and a run with unconverged frames says so on stderr and in the report and
-//! exits non-zero rather than hiding them.
+//! is in contact), and every one of the 60 frames converges (so the run exits with status 0 and
+//! the report says so).
 
 mod common;
 
@@ -40,7 +40,7 @@ fn column(header: &str, name: &str) -> usize {
 }
 
 #[test]
-fn quick_musculoskeletal_sweep_writes_every_output_and_lists_unconverged_frames() {
+fn quick_musculoskeletal_sweep_writes_every_output_and_converges_in_every_frame() {
     let Some(data) = musculo_data() else {
         return;
     };
@@ -70,40 +70,18 @@ fn quick_musculoskeletal_sweep_writes_every_output_and_lists_unconverged_frames(
         .map(|r| r[2].parse::<usize>().unwrap() - r[3].parse::<usize>().unwrap())
         .sum();
     assert!(conv.iter().all(|r| r[2] == "10"), "{conv:?}");
-    // A regression bound, not a reference: with COMAK's frame restoration and reduced-cost
-    // line search (arthro-musculo's `comak/frame.rs`), 59 of these 60 frames converge; walking
-    // at 19 deg stalls at t = 1.21 s (KKT residual 1.9e-3, the same at 200 iterations).
-    assert!(
-        unconverged <= 1,
-        "{unconverged} of 60 quick frames did not converge: {conv:?}"
+    // A regression check, not a reference: with COMAK's frame restoration, reduced-cost line
+    // search and optimality at a contact kink (arthro-musculo's `comak/frame.rs`, `kink.rs`)
+    // and the TKA model's 0.7 mm button, all 60 of these frames converge (the earlier 1.21 s
+    // stall at 19 deg was such a kink). A run with unconverged frames exits non-zero and lists
+    // each simulation's on stderr and in the report (`Failure`'s `Display`).
+    assert_eq!(
+        unconverged, 0,
+        "{unconverged} of 60 quick frames did not converge: {conv:?}\n{stderr}"
     );
-    if unconverged == 0 {
-        assert!(run.status.success(), "{stdout}\n{stderr}");
-        assert!(report.contains("Every frame of every simulation converged."));
-        assert!(!report.contains("did not converge"), "{report}");
-    } else {
-        assert!(
-            !run.status.success(),
-            "unconverged frames must fail the run"
-        );
-        // Each simulation with unconverged frames is listed, on stderr and in the report, with
-        // convergence.csv's count; the others are not.
-        for r in &conv {
-            let missing = r[2].parse::<usize>().unwrap() - r[3].parse::<usize>().unwrap();
-            let slope: f64 = r[1].parse().unwrap();
-            let line = format!(
-                "{} slope {slope:+} deg: {missing} of 10 frames did not converge",
-                r[0]
-            );
-            assert_eq!(stderr.contains(&line), missing > 0, "{line}\n{stderr}");
-            assert_eq!(report.contains(&line), missing > 0, "{line}");
-        }
-        // The verdicts judged again with the unconverged frames in.
-        assert!(
-            report.contains("unconverged frame(s) counted as converged"),
-            "{report}"
-        );
-    }
+    assert!(run.status.success(), "{stdout}\n{stderr}");
+    assert!(report.contains("Every frame of every simulation converged."));
+    assert!(!report.contains("did not converge"), "{report}");
 
     let (header, sweep) = read_csv(&out.join("sweep.csv"));
     assert_eq!(
