@@ -249,14 +249,20 @@ impl Poses {
     }
 
     fn frame(&mut self, kin: &Kinematics, f: usize) -> Isometry3<f64> {
+        *self.frame_ref(kin, f)
+    }
+
+    /// The frame's pose by reference: read where it is kept, not copied through the stack
+    /// (a copy read back with other offsets than it was written stalls the load).
+    fn frame_ref(&mut self, kin: &Kinematics, f: usize) -> &Isometry3<f64> {
         let slot = self.frame_slot[f];
         if slot != u32::MAX {
-            return self.frames[slot as usize];
+            return &self.frames[slot as usize];
         }
         let x = kin.frame_pose(f);
         self.frame_slot[f] = self.frames.len() as u32;
         self.frames.push(x);
-        x
+        &self.frames[self.frames.len() - 1]
     }
 
     fn wrap_object(&mut self, kin: &Kinematics, o: usize) -> (Isometry3<f64>, Isometry3<f64>) {
@@ -284,7 +290,7 @@ fn active_points(
     out.clear();
     for (k, p) in path.points.iter().enumerate() {
         let frame = &model.frames[p.frame];
-        let pose = poses.frame(kin, p.frame);
+        let pose = poses.frame_ref(kin, p.frame);
         let mut location = p.location;
         let mut own = Vec::new();
         match &p.kind {
