@@ -618,25 +618,39 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 self.body_columns(self.points[i].body);
             }
         }
-        for s in 0..self.points.len().saturating_sub(1) {
-            let (a, b) = (&self.points[s], &self.points[s + 1]);
-            if a.wrap.is_some() && a.wrap == b.wrap {
-                continue;
-            }
-            // Two points fixed to one body keep their distance.
-            if n == 0 || (a.body == b.body && a.own.is_empty() && b.own.is_empty()) {
+        // The length is summed here in `summarize`'s order, each straight segment's norm
+        // shared with its moment-arm terms.
+        let mut length = 0.0;
+        let mut active = 0;
+        for seg in self.points.windows(2) {
+            let (a, b) = (&seg[0], &seg[1]);
+            if let Some(k) = a.wrap
+                && a.wrap == b.wrap
+            {
+                length += self.surface[k];
+                active += 1;
                 continue;
             }
             let d = b.position - a.position;
             let len = d.norm();
+            length += len;
+            // Two points fixed to one body keep their distance.
+            if n == 0 || (a.body == b.body && a.own.is_empty() && b.own.is_empty()) {
+                continue;
+            }
             if len == 0.0 {
                 continue;
             }
             let u = d / len;
             let (sa, sb) = (self.slot[a.body], self.slot[b.body]);
-            for (k, &c) in self.partial.iter().enumerate() {
-                let (wa, va) = self.columns[sa + k];
-                let (wb, vb) = self.columns[sb + k];
+            let (ca, cb) = (&self.columns[sa..sa + n], &self.columns[sb..sb + n]);
+            for (((arm, &c), &(wa, va)), &(wb, vb)) in self
+                .partial_arms
+                .iter_mut()
+                .zip(&self.partial)
+                .zip(ca)
+                .zip(cb)
+            {
                 let mut dv = wb.cross(&b.position) + vb - wa.cross(&a.position) - va;
                 for (cc, v) in &b.own {
                     if *cc == c {
@@ -648,7 +662,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
                         dv -= v;
                     }
                 }
-                self.partial_arms[k] -= u.dot(&dv);
+                *arm -= u.dot(&dv);
             }
         }
         match &self.combine {
@@ -659,7 +673,11 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 }
             }
         }
-        summarize(path, &self.points, &self.surface, wraps)
+        PathLength {
+            length,
+            active_wraps: active,
+            wraps_skipped: !path.wraps.is_empty() && !wraps.evaluates_wraps(),
+        }
     }
 }
 
