@@ -192,8 +192,9 @@ fn opensim_wrap(
 struct PointState {
     body: usize,
     position: Vector3<f64>,
-    /// `d position / d q_c` contributed by a moving point's own functions.
-    own: Vec<(usize, Vector3<f64>)>,
+    /// `d position / d q_c` contributed by a moving point's own functions: the range of them
+    /// in the pass's `own` buffer (empty for other points).
+    own: std::ops::Range<u32>,
     /// Index of the defined path point (`None` for a tangent point).
     defined: Option<usize>,
     /// For a tangent point: the `PathWrap` it belongs to.
@@ -284,15 +285,17 @@ fn active_points(
     poses: &mut Poses,
     path: &GeometryPath,
     out: &mut Vec<PointState>,
+    own_buf: &mut Vec<(usize, Vector3<f64>)>,
 ) {
     let model = kin.model();
     let q = kin.coordinates();
     out.clear();
+    own_buf.clear();
     for (k, p) in path.points.iter().enumerate() {
         let frame = &model.frames[p.frame];
         let pose = poses.frame_ref(kin, p.frame);
         let mut location = p.location;
-        let mut own = Vec::new();
+        let own_start = own_buf.len() as u32;
         match &p.kind {
             PathPointKind::Fixed => {}
             PathPointKind::Conditional { coordinate, range } => {
@@ -308,7 +311,7 @@ fn active_points(
                         location[i] = v;
                         let mut dir = Vector3::zeros();
                         dir[i] = d;
-                        own.push((*c, pose.rotation * dir));
+                        own_buf.push((*c, pose.rotation * dir));
                     }
                 }
             }
@@ -316,7 +319,7 @@ fn active_points(
         out.push(PointState {
             body: frame.body,
             position: (pose * nalgebra::Point3::from(location)).coords,
-            own,
+            own: own_start..own_buf.len() as u32,
             defined: Some(k),
             wrap: None,
         });
@@ -331,9 +334,10 @@ fn current_path(
     path: &GeometryPath,
     wraps: &dyn WrapSolver,
     pts: &mut Vec<PointState>,
+    own: &mut Vec<(usize, Vector3<f64>)>,
     surface: &mut Vec<f64>,
 ) {
-    active_points(kin, poses, path, pts);
+    active_points(kin, poses, path, pts, own);
     surface.clear();
     surface.resize(path.wraps.len(), 0.0);
     if !wraps.evaluates_wraps() {
@@ -390,7 +394,7 @@ fn current_path(
             let t = |p: Vector3<f64>| PointState {
                 body,
                 position: to_ground(p),
-                own: Vec::new(),
+                own: 0..0,
                 defined: None,
                 wrap: Some(k),
             };
@@ -494,6 +498,8 @@ pub struct PathPass<'k, 'm> {
     columns: Vec<(Vector3<f64>, Vector3<f64>)>,
     poses: Poses,
     points: Vec<PointState>,
+    /// The moving points' own derivatives of the current path (`PointState::own`).
+    own: Vec<(usize, Vector3<f64>)>,
     surface: Vec<f64>,
     /// `-dL/dq_j` per coordinate of `partial`.
     partial_arms: Vec<f64>,
@@ -552,6 +558,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             columns: Vec::new(),
             poses: Poses::new(kin),
             points: Vec::new(),
+            own: Vec::new(),
             surface: Vec::new(),
             partial_arms: vec![0.0; coordinates.len()],
             // Filled by the first path (the partial derivatives' buffer, swapped in).
@@ -584,6 +591,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             path,
             wraps,
             &mut self.points,
+            &mut self.own,
             &mut self.surface,
         );
         summarize(path, &self.points, &self.surface, wraps)
@@ -608,6 +616,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             path,
             wraps,
             &mut self.points,
+            &mut self.own,
             &mut self.surface,
         );
         let n = self.partial.len();
@@ -644,6 +653,8 @@ impl<'k, 'm> PathPass<'k, 'm> {
             let u = d / len;
             let (sa, sb) = (self.slot[a.body], self.slot[b.body]);
             let (ca, cb) = (&self.columns[sa..sa + n], &self.columns[sb..sb + n]);
+            let own_a = &self.own[a.own.start as usize..a.own.end as usize];
+            let own_b = &self.own[b.own.start as usize..b.own.end as usize];
             for (((arm, &c), &(wa, va)), &(wb, vb)) in self
                 .partial_arms
                 .iter_mut()
@@ -652,12 +663,12 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 .zip(cb)
             {
                 let mut dv = wb.cross(&b.position) + vb - wa.cross(&a.position) - va;
-                for (cc, v) in &b.own {
+                for (cc, v) in own_b {
                     if *cc == c {
                         dv += v;
                     }
                 }
-                for (cc, v) in &a.own {
+                for (cc, v) in own_a {
                     if *cc == c {
                         dv -= v;
                     }
