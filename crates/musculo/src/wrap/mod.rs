@@ -310,6 +310,13 @@ pub enum WrapMethod {
 impl WrapMethod {
     /// Parse OpenSim's spelling (`hybrid`, `midpoint`, `axial`, any case).
     pub fn parse(s: &str) -> Result<Self, WrapError> {
+        // OpenSim's own spellings first (called for every wrap of every path pass).
+        match s {
+            "hybrid" => return Ok(WrapMethod::Hybrid),
+            "midpoint" => return Ok(WrapMethod::Midpoint),
+            "axial" => return Ok(WrapMethod::Axial),
+            _ => {}
+        }
         let t = s.trim();
         if t.is_empty() || t.eq_ignore_ascii_case("hybrid") {
             Ok(WrapMethod::Hybrid)
