@@ -192,8 +192,9 @@ fn opensim_wrap(
 struct PointState {
     body: usize,
     position: Vector3<f64>,
-    /// `d position / d q_c` contributed by a moving point's own functions.
-    own: Vec<(usize, Vector3<f64>)>,
+    /// `d position / d q_c` contributed by a moving point's own functions: the range of them
+    /// in the pass's `own` buffer (empty for other points).
+    own: std::ops::Range<u32>,
     /// Index of the defined path point (`None` for a tangent point).
     defined: Option<usize>,
     /// For a tangent point: the `PathWrap` it belongs to.
@@ -249,14 +250,20 @@ impl Poses {
     }
 
     fn frame(&mut self, kin: &Kinematics, f: usize) -> Isometry3<f64> {
+        *self.frame_ref(kin, f)
+    }
+
+    /// The frame's pose by reference: read where it is kept, not copied through the stack
+    /// (a copy read back with other offsets than it was written stalls the load).
+    fn frame_ref(&mut self, kin: &Kinematics, f: usize) -> &Isometry3<f64> {
         let slot = self.frame_slot[f];
         if slot != u32::MAX {
-            return self.frames[slot as usize];
+            return &self.frames[slot as usize];
         }
         let x = kin.frame_pose(f);
         self.frame_slot[f] = self.frames.len() as u32;
         self.frames.push(x);
-        x
+        &self.frames[self.frames.len() - 1]
     }
 
     fn wrap_object(&mut self, kin: &Kinematics, o: usize) -> (Isometry3<f64>, Isometry3<f64>) {
@@ -278,15 +285,17 @@ fn active_points(
     poses: &mut Poses,
     path: &GeometryPath,
     out: &mut Vec<PointState>,
+    own_buf: &mut Vec<(usize, Vector3<f64>)>,
 ) {
     let model = kin.model();
     let q = kin.coordinates();
     out.clear();
+    own_buf.clear();
     for (k, p) in path.points.iter().enumerate() {
         let frame = &model.frames[p.frame];
-        let pose = poses.frame(kin, p.frame);
+        let pose = poses.frame_ref(kin, p.frame);
         let mut location = p.location;
-        let mut own = Vec::new();
+        let own_start = own_buf.len() as u32;
         match &p.kind {
             PathPointKind::Fixed => {}
             PathPointKind::Conditional { coordinate, range } => {
@@ -302,7 +311,7 @@ fn active_points(
                         location[i] = v;
                         let mut dir = Vector3::zeros();
                         dir[i] = d;
-                        own.push((*c, pose.rotation * dir));
+                        own_buf.push((*c, pose.rotation * dir));
                     }
                 }
             }
@@ -310,7 +319,7 @@ fn active_points(
         out.push(PointState {
             body: frame.body,
             position: (pose * nalgebra::Point3::from(location)).coords,
-            own,
+            own: own_start..own_buf.len() as u32,
             defined: Some(k),
             wrap: None,
         });
@@ -325,9 +334,10 @@ fn current_path(
     path: &GeometryPath,
     wraps: &dyn WrapSolver,
     pts: &mut Vec<PointState>,
+    own: &mut Vec<(usize, Vector3<f64>)>,
     surface: &mut Vec<f64>,
 ) {
-    active_points(kin, poses, path, pts);
+    active_points(kin, poses, path, pts, own);
     surface.clear();
     surface.resize(path.wraps.len(), 0.0);
     if !wraps.evaluates_wraps() {
@@ -384,7 +394,7 @@ fn current_path(
             let t = |p: Vector3<f64>| PointState {
                 body,
                 position: to_ground(p),
-                own: Vec::new(),
+                own: 0..0,
                 defined: None,
                 wrap: Some(k),
             };
@@ -488,6 +498,8 @@ pub struct PathPass<'k, 'm> {
     columns: Vec<(Vector3<f64>, Vector3<f64>)>,
     poses: Poses,
     points: Vec<PointState>,
+    /// The moving points' own derivatives of the current path (`PointState::own`).
+    own: Vec<(usize, Vector3<f64>)>,
     surface: Vec<f64>,
     /// `-dL/dq_j` per coordinate of `partial`.
     partial_arms: Vec<f64>,
@@ -546,6 +558,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             columns: Vec::new(),
             poses: Poses::new(kin),
             points: Vec::new(),
+            own: Vec::new(),
             surface: Vec::new(),
             partial_arms: vec![0.0; coordinates.len()],
             // Filled by the first path (the partial derivatives' buffer, swapped in).
@@ -578,6 +591,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             path,
             wraps,
             &mut self.points,
+            &mut self.own,
             &mut self.surface,
         );
         summarize(path, &self.points, &self.surface, wraps)
@@ -602,6 +616,7 @@ impl<'k, 'm> PathPass<'k, 'm> {
             path,
             wraps,
             &mut self.points,
+            &mut self.own,
             &mut self.surface,
         );
         let n = self.partial.len();
@@ -612,37 +627,53 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 self.body_columns(self.points[i].body);
             }
         }
-        for s in 0..self.points.len().saturating_sub(1) {
-            let (a, b) = (&self.points[s], &self.points[s + 1]);
-            if a.wrap.is_some() && a.wrap == b.wrap {
-                continue;
-            }
-            // Two points fixed to one body keep their distance.
-            if n == 0 || (a.body == b.body && a.own.is_empty() && b.own.is_empty()) {
+        // The length is summed here in `summarize`'s order, each straight segment's norm
+        // shared with its moment-arm terms.
+        let mut length = 0.0;
+        let mut active = 0;
+        for seg in self.points.windows(2) {
+            let (a, b) = (&seg[0], &seg[1]);
+            if let Some(k) = a.wrap
+                && a.wrap == b.wrap
+            {
+                length += self.surface[k];
+                active += 1;
                 continue;
             }
             let d = b.position - a.position;
             let len = d.norm();
+            length += len;
+            // Two points fixed to one body keep their distance.
+            if n == 0 || (a.body == b.body && a.own.is_empty() && b.own.is_empty()) {
+                continue;
+            }
             if len == 0.0 {
                 continue;
             }
             let u = d / len;
             let (sa, sb) = (self.slot[a.body], self.slot[b.body]);
-            for (k, &c) in self.partial.iter().enumerate() {
-                let (wa, va) = self.columns[sa + k];
-                let (wb, vb) = self.columns[sb + k];
+            let (ca, cb) = (&self.columns[sa..sa + n], &self.columns[sb..sb + n]);
+            let own_a = &self.own[a.own.start as usize..a.own.end as usize];
+            let own_b = &self.own[b.own.start as usize..b.own.end as usize];
+            for (((arm, &c), &(wa, va)), &(wb, vb)) in self
+                .partial_arms
+                .iter_mut()
+                .zip(&self.partial)
+                .zip(ca)
+                .zip(cb)
+            {
                 let mut dv = wb.cross(&b.position) + vb - wa.cross(&a.position) - va;
-                for (cc, v) in &b.own {
+                for (cc, v) in own_b {
                     if *cc == c {
                         dv += v;
                     }
                 }
-                for (cc, v) in &a.own {
+                for (cc, v) in own_a {
                     if *cc == c {
                         dv -= v;
                     }
                 }
-                self.partial_arms[k] -= u.dot(&dv);
+                *arm -= u.dot(&dv);
             }
         }
         match &self.combine {
@@ -653,7 +684,11 @@ impl<'k, 'm> PathPass<'k, 'm> {
                 }
             }
         }
-        summarize(path, &self.points, &self.surface, wraps)
+        PathLength {
+            length,
+            active_wraps: active,
+            wraps_skipped: !path.wraps.is_empty() && !wraps.evaluates_wraps(),
+        }
     }
 }
 
