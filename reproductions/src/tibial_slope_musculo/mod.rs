@@ -174,3 +174,54 @@ pub struct Outcome {
     /// Files written (the models and the squat's inputs not counted).
     pub files: Vec<PathBuf>,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Failure, FailureCause, Stop};
+
+    fn frames(stopped: Option<Stop>) -> Failure {
+        Failure {
+            simulation: "walking slope +7 deg".into(),
+            frames: 112,
+            cause: FailureCause::Frames {
+                times: vec![1.21, 1.25, 1.27],
+                worst_kkt: 2.2e-3,
+                worst_residual: 3.9e-3,
+                stopped,
+            },
+        }
+    }
+
+    /// The line the run prints on stderr and in the report for each failed simulation, as its
+    /// documentation (`Failure`'s `Display`) spells it: the quick test no longer sees one, since
+    /// every quick frame converges.
+    #[test]
+    fn a_failure_line_names_the_simulation_its_frames_and_residuals() {
+        assert_eq!(
+            frames(None).to_string(),
+            "walking slope +7 deg: 3 of 112 frames did not converge (t = 1.21, 1.25, 1.27 s; \
+             largest KKT residual 2.2e-3, largest force residual 3.9e-3 N or N m)"
+        );
+        let stopped = frames(Some(Stop {
+            at_s: 1.85,
+            message: "the KKT system is singular".into(),
+        }))
+        .to_string();
+        assert!(
+            stopped.ends_with(
+                "; stopped at t = 1.85 s, the frames from there on not solved and the simulation \
+                 left out of the tables: the KKT system is singular"
+            ),
+            "{stopped}"
+        );
+        let not_run = Failure {
+            simulation: "squat slope -5 deg".into(),
+            frames: 201,
+            cause: FailureCause::NotRun("settle step: 200 iterations".into()),
+        };
+        assert_eq!(
+            not_run.to_string(),
+            "squat slope -5 deg: could not run: settle step: 200 iterations"
+        );
+    }
+}
