@@ -580,13 +580,8 @@ mod tests {
             eprintln!("no AVX on this machine: nothing to compare");
             return;
         }
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x853c_49e6_748f_ea9bu64);
+        let mut next = || rng.next_f64();
         let same = |x: &V3, y: &V3| {
             (0..3).all(|k| x[k].to_bits() == y[k].to_bits() || (x[k].is_nan() && y[k].is_nan()))
         };
@@ -651,13 +646,8 @@ mod tests {
             let length: f64 = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
             (length, points)
         };
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x9e37_79b9_7f4a_7c15u64);
+        let mut next = || rng.next_f64();
         let mut compared = 0;
         for case in 0..2000 {
             let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
@@ -697,13 +687,8 @@ mod tests {
                 nr.dot(p) + d,
             )
         };
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x2545_f491_4f6c_dd1du64);
+        let mut next = || rng.next_f64();
         for _ in 0..20_000 {
             let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
             let r = V3::new(next() - 0.5, next() - 0.5, next() - 0.5) * 4.0;

@@ -506,14 +506,8 @@ mod tests {
 
     #[test]
     fn blocks_equal_the_sample_by_sample_fan_bit_for_bit_on_any_instruction_set() {
-        // A small LCG: the chords need only be varied, not random in any strong sense.
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x2545_f491_4f6c_dd1du64);
+        let mut next = || rng.next_f64();
         let mut cases = 0;
         while cases < 400 {
             let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());
@@ -546,13 +540,8 @@ mod tests {
 
     /// Random chords as `wrap_line` finds them, with their ellipsoid (scaled units).
     fn random_chords(n: usize) -> Vec<(V3, V3, V3)> {
-        let mut state = 0x853c_49e6_748f_ea9bu64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x853c_49e6_748f_ea9bu64);
+        let mut next = || rng.next_f64();
         let mut out = Vec::new();
         while out.len() < n {
             let a = V3::new(0.3 + 2.0 * next(), 0.3 + 2.0 * next(), 0.3 + 2.0 * next());

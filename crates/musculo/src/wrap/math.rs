@@ -132,13 +132,8 @@ mod tests {
     fn divisions_in_pairs_are_the_divisions_bit_for_bit() {
         // Random finite operands over many binades, and the IEEE special values (zeros of both
         // signs, infinities, NaN, subnormals), each against Rust's `/`.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            state
-        };
+        let mut rng = crate::wrap::TestLcg::new(0x9e37_79b9_7f4a_7c15u64);
+        let mut next = || rng.next_u64();
         let special = [
             0.0,
             -0.0,

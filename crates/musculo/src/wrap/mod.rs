@@ -441,6 +441,34 @@ impl WrapPath {
     }
 }
 
+/// The wrap tests' pseudo-random numbers: Knuth's MMIX linear congruential generator. The
+/// tests need only varied, reproducible cases, not randomness in any strong sense, and the same
+/// seed always gives the same cases.
+#[cfg(test)]
+pub(crate) struct TestLcg(u64);
+
+#[cfg(test)]
+impl TestLcg {
+    /// A generator starting from `seed`.
+    pub(crate) fn new(seed: u64) -> Self {
+        TestLcg(seed)
+    }
+
+    /// The next state (all 64 bits).
+    pub(crate) fn next_u64(&mut self) -> u64 {
+        self.0 = self
+            .0
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        self.0
+    }
+
+    /// The next number in `[0, 1)`: the state's top 53 bits.
+    pub(crate) fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -555,13 +583,8 @@ mod tests {
             Quadrant::NegY,
             Quadrant::PosZ,
         ];
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1_442_695_040_888_963_407);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut rng = TestLcg::new(0x9e37_79b9_7f4a_7c15u64);
+        let mut next = || rng.next_f64() - 0.5;
         let mut wrapped = 0;
         for k in 0..600 {
             let p1 = Vector3::new(next(), next(), next()) * 0.2;
