@@ -665,6 +665,17 @@ mod tests {
         assert!(s.walk(0, &outside, 2.0).is_none());
     }
 
+    /// The spherical cap of these tests: R 20 mm, centred 20 mm above the origin, its pole
+    /// facing down, rim radius 8 mm.
+    fn test_cap() -> SphereCap {
+        SphereCap {
+            centre: Point3::new(0.0, 0.0, 20.0),
+            radius: 20.0,
+            pole: -Vector3::z(),
+            size: CapSize::PlanarRadius(8.0),
+        }
+    }
+
     #[test]
     fn bvh_casts_are_parrys_casts_to_the_bit() {
         // Parry's own `cast_local_ray_and_get_normal` is the reference: on a spherical cap
@@ -672,12 +683,7 @@ mod tests {
         // among them, whose zero direction components take the slab test's other branch),
         // starting below, inside and beside the surface, with short, long and unbounded
         // segments, must give the same hit or none, bit for bit.
-        let cap = SphereCap {
-            centre: Point3::new(0.0, 0.0, 20.0),
-            radius: 20.0,
-            pole: -Vector3::z(),
-            size: CapSize::PlanarRadius(8.0),
-        };
+        let cap = test_cap();
         let patch = PlanePatch {
             centre: Point3::origin(),
             normal: Vector3::z(),
@@ -727,12 +733,7 @@ mod tests {
         // grid's lower bound must not exceed parry's exact point distance, and the segment
         // clearance must not exceed parry's exact segment-mesh distance; where the segment is
         // 2 mm or more clear, the bound must see it clear (it is no use otherwise).
-        let cap = SphereCap {
-            centre: Point3::new(0.0, 0.0, 20.0),
-            radius: 20.0,
-            pole: -Vector3::z(),
-            size: CapSize::PlanarRadius(8.0),
-        };
+        let cap = test_cap();
         let s = FemoralSurface::new(&sphere_cap(&cap, 0.5, Facing::Outward).unwrap()).unwrap();
         let (mut cleared, mut clear) = (0, 0);
         for k in 0..400 {
@@ -779,12 +780,7 @@ mod tests {
         // segments. A lane reports a
         // hit exactly where the step hits within the segment, with the same bits.
         for facing in [Facing::Outward, Facing::Inward] {
-            let cap = SphereCap {
-                centre: Point3::new(0.0, 0.0, 20.0),
-                radius: 20.0,
-                pole: -Vector3::z(),
-                size: CapSize::PlanarRadius(8.0),
-            };
+            let cap = test_cap();
             let s = FemoralSurface::new(&sphere_cap(&cap, 0.5, facing).unwrap()).unwrap();
             let (mut hits, mut misses) = (0, 0);
             for block in 0..100 {
@@ -845,12 +841,7 @@ mod tests {
         // hit it must be the same triangle with the same time of impact and normal, bit for
         // bit, and from the BVH's own triangle the walk must not fail.
         for facing in [Facing::Outward, Facing::Inward] {
-            let cap = SphereCap {
-                centre: Point3::new(0.0, 0.0, 20.0),
-                radius: 20.0,
-                pole: -Vector3::z(),
-                size: CapSize::PlanarRadius(8.0),
-            };
+            let cap = test_cap();
             let s = FemoralSurface::new(&sphere_cap(&cap, 0.5, facing).unwrap()).unwrap();
             let mut compared = 0;
             for k in 0..400 {
