@@ -151,6 +151,104 @@ pub fn box_key(style: impl Into<ShapeStyle>) -> impl Fn((i32, i32)) -> Rectangle
     move |(x, y)| Rectangle::new([(x, y - 5), (x + 15, y + 5)], style)
 }
 
+/// The colour of slope `i` of `n` in the tibial-slope studies' figures: blue (least slope) to
+/// red (most slope).
+pub fn slope_colour(i: usize, n: usize) -> RGBColor {
+    let t = if n > 1 {
+        i as f64 / (n - 1) as f64
+    } else {
+        0.0
+    };
+    RGBColor(
+        (30.0 + 200.0 * t) as u8,
+        (60.0 + 40.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
+        (220.0 - 190.0 * t) as u8,
+    )
+}
+
+/// The range of `vals` padded by 5 % on each side (at least 1e-3), or `(-1, 1)` when there is
+/// no finite value: a panel's y axis.
+pub fn padded_range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+        (l.min(v), h.max(v))
+    });
+    if !lo.is_finite() {
+        return (-1.0, 1.0);
+    }
+    let pad = ((hi - lo) * 0.05).max(1e-3);
+    (lo - pad, hi + pad)
+}
+
+/// One row of a slope sweep's table for [`sweep_summary`]: the activity, the slope (deg) and
+/// one value per output, in the outputs' order.
+pub struct SweepPoint<'a> {
+    /// The activity's label.
+    pub activity: &'a str,
+    /// The posterior tibial slope, deg.
+    pub slope_deg: f64,
+    /// One value per output (non-finite values are not drawn).
+    pub values: &'a [f64],
+}
+
+/// `sweep_summary.svg` of the tibial-slope studies: one panel per output (`grid` = rows,
+/// columns; the unit is the name's last `_` part) against the slope, one line per activity
+/// (blue, red), the legend in the first panel; the x axis 1 deg beyond `slopes_deg`'s ends.
+///
+/// # Errors
+/// [`svg_figure`]'s.
+pub fn sweep_summary(
+    out: &Path,
+    size: (u32, u32),
+    grid: (usize, usize),
+    outputs: &[&str],
+    slopes_deg: &[f64],
+    activities: &[&str],
+    rows: &[SweepPoint<'_>],
+) -> Result<PathBuf, Error> {
+    const LAYOUT: PanelLayout = PanelLayout {
+        caption_px: 14,
+        margin: 8,
+        x_label_area: 30,
+        y_label_area: 55,
+    };
+    let title = "Outputs of sweep.csv against the posterior tibial slope";
+    let (x0, x1) = (
+        slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
+        slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
+    );
+    let styles = [BLUE, RED];
+    svg_figure(out, "sweep_summary.svg", size, Some(title), |root| {
+        for (oi, (area, output)) in root.split_evenly(grid).iter().zip(outputs).enumerate() {
+            let vals = rows.iter().map(|r| r.values[oi]).filter(|v| v.is_finite());
+            let (lo, hi) = padded_range(vals);
+            let unit = output.rsplit('_').next().unwrap_or("");
+            let mut chart = panel(area, output, LAYOUT, x0..x1, lo..hi)?;
+            chart
+                .configure_mesh()
+                .x_desc("PTS (deg)")
+                .y_desc(unit)
+                .draw()?;
+            for (ai, a) in activities.iter().enumerate() {
+                let col = styles[ai % 2];
+                let pts: Vec<(f64, f64)> = rows
+                    .iter()
+                    .filter(|r| r.activity == *a && r.values[oi].is_finite())
+                    .map(|r| (r.slope_deg, r.values[oi]))
+                    .collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
+                    .label(*a)
+                    .legend(line_key(col.stroke_width(2), 18));
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))?;
+            }
+            if oi == 0 {
+                legend_box(&mut chart, None, None)?;
+            }
+        }
+        Ok(())
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,23 +15,12 @@ use plotters::prelude::*;
 use super::run::{Batch, Series};
 use super::tables::{Computed, OUTPUTS};
 use crate::Error;
-use crate::study::figure::{BLUE, PanelLayout, RED, legend_box, line_key, panel, svg_figure};
+use crate::study::figure::{
+    PanelLayout, SweepPoint, legend_box, line_key, padded_range, panel, slope_colour, svg_figure,
+    sweep_summary,
+};
 
 type Pick = fn(&Series) -> &[f64];
-
-/// Blue (least slope) to red (most slope).
-fn colour(i: usize, n: usize) -> RGBColor {
-    let t = if n > 1 {
-        i as f64 / (n - 1) as f64
-    } else {
-        0.0
-    };
-    RGBColor(
-        (30.0 + 200.0 * t) as u8,
-        (60.0 + 40.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
-        (220.0 - 190.0 * t) as u8,
-    )
-}
 
 pub(crate) fn draw(b: &Batch, c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
     let fig4: [(&str, Pick); 3] = [
@@ -93,17 +82,6 @@ fn points(time: &[f64], s: &Series, pick: Pick) -> Vec<(f64, f64)> {
         .collect()
 }
 
-fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-        (l.min(v), h.max(v))
-    });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-3);
-    (lo - pad, hi + pad)
-}
-
 fn grid(
     b: &Batch,
     out: &Path,
@@ -135,7 +113,7 @@ fn grid(
                             .map(|ser| (si, points(&a.time_s, ser, *pick)))
                     })
                     .collect();
-                let (lo, hi) = range(curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
+                let (lo, hi) = padded_range(curves.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
                 let caption = format!("{}: {label}", a.label);
                 let mut chart = panel(area, &caption, LAYOUT, 0f64..100f64, lo..hi)?;
                 chart
@@ -149,7 +127,7 @@ fn grid(
                     )
                     .draw()?;
                 for (si, pts) in curves {
-                    let col = colour(si, n);
+                    let col = slope_colour(si, n);
                     chart
                         .draw_series(LineSeries::new(pts, col.stroke_width(2)))?
                         .label(format!("PTS {:+} deg", b.slopes_deg[si]))
@@ -165,51 +143,23 @@ fn grid(
 }
 
 fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
-    const LAYOUT: PanelLayout = PanelLayout {
-        caption_px: 14,
-        margin: 8,
-        x_label_area: 30,
-        y_label_area: 55,
-    };
-    let title = "Outputs of sweep.csv against the posterior tibial slope";
-    let (x0, x1) = (
-        b.slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
-        b.slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
-    );
-    let styles = [BLUE, RED];
-    svg_figure(out, "sweep_summary.svg", (1500, 800), Some(title), |root| {
-        for (oi, (area, output)) in root.split_evenly((2, 5)).iter().zip(OUTPUTS).enumerate() {
-            let vals = c
-                .sweep
-                .iter()
-                .map(|r| r.values[oi])
-                .filter(|v| v.is_finite());
-            let (lo, hi) = range(vals);
-            let unit = output.rsplit('_').next().unwrap_or("");
-            let mut chart = panel(area, output, LAYOUT, x0..x1, lo..hi)?;
-            chart
-                .configure_mesh()
-                .x_desc("PTS (deg)")
-                .y_desc(unit)
-                .draw()?;
-            for (ai, a) in b.activities.iter().enumerate() {
-                let col = styles[ai % 2];
-                let pts: Vec<(f64, f64)> = c
-                    .sweep
-                    .iter()
-                    .filter(|r| r.activity == a.label && r.values[oi].is_finite())
-                    .map(|r| (r.slope_deg, r.values[oi]))
-                    .collect();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
-                    .label(a.label)
-                    .legend(line_key(col.stroke_width(2), 18));
-                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))?;
-            }
-            if oi == 0 {
-                legend_box(&mut chart, None, None)?;
-            }
-        }
-        Ok(())
-    })
+    let activities: Vec<&str> = b.activities.iter().map(|a| a.label).collect();
+    let rows: Vec<SweepPoint<'_>> = c
+        .sweep
+        .iter()
+        .map(|r| SweepPoint {
+            activity: r.activity,
+            slope_deg: r.slope_deg,
+            values: &r.values[..],
+        })
+        .collect();
+    sweep_summary(
+        out,
+        (1500, 800),
+        (2, 5),
+        &OUTPUTS,
+        &b.slopes_deg,
+        &activities,
+        &rows,
+    )
 }

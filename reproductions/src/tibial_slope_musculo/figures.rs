@@ -20,27 +20,16 @@ use plotters::prelude::*;
 use super::run::{Batch, Series};
 use super::tables::{Computed, OUTPUTS};
 use crate::Error;
-use crate::study::figure::{BLUE, PanelLayout, RED, legend_box, line_key, panel, svg_figure};
+use crate::study::figure::{
+    PanelLayout, SweepPoint, legend_box, line_key, padded_range, panel, slope_colour, svg_figure,
+    sweep_summary,
+};
 
 /// One unbroken run of converged frames: (% of the window, value).
 type Segment = Vec<(f64, f64)>;
 
 /// A panel: its label (quantity and unit) and the series it draws (owned: sums of ligaments).
 type Pick = (&'static str, fn(&Series) -> Vec<f64>);
-
-/// Blue (least slope) to red (most slope), the joint-level study's ramp.
-fn colour(i: usize, n: usize) -> RGBColor {
-    let t = if n > 1 {
-        i as f64 / (n - 1) as f64
-    } else {
-        0.0
-    };
-    RGBColor(
-        (30.0 + 200.0 * t) as u8,
-        (60.0 + 40.0 * (1.0 - (2.0 * t - 1.0).abs())) as u8,
-        (220.0 - 190.0 * t) as u8,
-    )
-}
 
 pub(crate) fn draw(b: &Batch, c: &Computed, out: &Path) -> Result<Vec<PathBuf>, Error> {
     let fig4: [Pick; 4] = [
@@ -145,17 +134,6 @@ fn segments(time: &[f64], s: &Series, values: &[f64]) -> Vec<Segment> {
     out
 }
 
-fn range(vals: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (lo, hi) = vals.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-        (l.min(v), h.max(v))
-    });
-    if !lo.is_finite() {
-        return (-1.0, 1.0);
-    }
-    let pad = ((hi - lo) * 0.05).max(1e-3);
-    (lo - pad, hi + pad)
-}
-
 fn grid(b: &Batch, out: &Path, name: &str, title: &str, rows: &[Pick]) -> Result<PathBuf, Error> {
     const LAYOUT: PanelLayout = PanelLayout {
         caption_px: 15,
@@ -181,7 +159,7 @@ fn grid(b: &Batch, out: &Path, name: &str, title: &str, rows: &[Pick]) -> Result
                             .map(|ser| (si, segments(&a.time_s, ser, &get(ser))))
                     })
                     .collect();
-                let (lo, hi) = range(
+                let (lo, hi) = padded_range(
                     curves
                         .iter()
                         .flat_map(|(_, p)| p.iter().flatten().map(|q| q.1)),
@@ -199,7 +177,7 @@ fn grid(b: &Batch, out: &Path, name: &str, title: &str, rows: &[Pick]) -> Result
                     )
                     .draw()?;
                 for (si, parts) in curves {
-                    let col = colour(si, n);
+                    let col = slope_colour(si, n);
                     for (pi, pts) in parts.into_iter().enumerate() {
                         let line = chart.draw_series(LineSeries::new(pts, col.stroke_width(2)))?;
                         if pi == 0 {
@@ -218,58 +196,24 @@ fn grid(b: &Batch, out: &Path, name: &str, title: &str, rows: &[Pick]) -> Result
 }
 
 fn summary(c: &Computed, b: &Batch, out: &Path) -> Result<PathBuf, Error> {
-    const LAYOUT: PanelLayout = PanelLayout {
-        caption_px: 14,
-        margin: 8,
-        x_label_area: 30,
-        y_label_area: 55,
-    };
-    let title = "Outputs of sweep.csv against the posterior tibial slope";
-    let (x0, x1) = (
-        b.slopes_deg.first().copied().unwrap_or(-5.0) - 1.0,
-        b.slopes_deg.last().copied().unwrap_or(19.0) + 1.0,
-    );
-    let styles = [BLUE, RED];
-    svg_figure(
+    let activities: Vec<&str> = b.activities.iter().map(|a| a.label).collect();
+    let rows: Vec<SweepPoint<'_>> = c
+        .sweep
+        .iter()
+        .map(|r| SweepPoint {
+            activity: r.activity,
+            slope_deg: r.slope_deg,
+            values: &r.values[..],
+        })
+        .collect();
+    sweep_summary(
         out,
-        "sweep_summary.svg",
         (1600, 1300),
-        Some(title),
-        |root| {
-            for (oi, (area, output)) in root.split_evenly((4, 4)).iter().zip(OUTPUTS).enumerate() {
-                let vals = c
-                    .sweep
-                    .iter()
-                    .map(|r| r.values[oi])
-                    .filter(|v| v.is_finite());
-                let (lo, hi) = range(vals);
-                let unit = output.rsplit('_').next().unwrap_or("");
-                let mut chart = panel(area, output, LAYOUT, x0..x1, lo..hi)?;
-                chart
-                    .configure_mesh()
-                    .x_desc("PTS (deg)")
-                    .y_desc(unit)
-                    .draw()?;
-                for (ai, a) in b.activities.iter().enumerate() {
-                    let col = styles[ai % 2];
-                    let pts: Vec<(f64, f64)> = c
-                        .sweep
-                        .iter()
-                        .filter(|r| r.activity == a.label && r.values[oi].is_finite())
-                        .map(|r| (r.slope_deg, r.values[oi]))
-                        .collect();
-                    chart
-                        .draw_series(LineSeries::new(pts.clone(), col.stroke_width(2)))?
-                        .label(a.label)
-                        .legend(line_key(col.stroke_width(2), 18));
-                    chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))?;
-                }
-                if oi == 0 {
-                    legend_box(&mut chart, None, None)?;
-                }
-            }
-            Ok(())
-        },
+        (4, 4),
+        &OUTPUTS,
+        &b.slopes_deg,
+        &activities,
+        &rows,
     )
 }
 
